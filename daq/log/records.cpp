@@ -1,0 +1,286 @@
+#include "daq/log/records.hpp"
+
+#include <array>
+#include <cmath>
+#include <cstring>
+
+#include "daq/log/bytes.hpp"
+
+namespace trolley::log {
+namespace {
+
+constexpr std::array<uint32_t, 256> make_crc_table() {
+  std::array<uint32_t, 256> t{};
+  for (uint32_t i = 0; i < 256; ++i) {
+    uint32_t c = i;
+    for (int k = 0; k < 8; ++k) c = (c & 1) ? (c >> 1) ^ 0x82F63B78u : c >> 1;  // reflected Castagnoli
+    t[i] = c;
+  }
+  return t;
+}
+constexpr auto kCrcTable = make_crc_table();
+
+struct TypeName {
+  RecordType type;
+  std::string_view name;
+};
+constexpr TypeName kTypeNames[] = {
+    {RecordType::RawBytes, "raw"},          {RecordType::AdcFrame, "adc"},
+    {RecordType::OdometerSample, "odometer"}, {RecordType::PpsEvent, "pps"},
+    {RecordType::TimeMessage, "time"},      {RecordType::ClockModel, "clock"},
+    {RecordType::Gap, "gap"},               {RecordType::Marker, "marker"},
+    {RecordType::DeviceStatus, "status"},   {RecordType::ConfigBlob, "config"},
+    {RecordType::GpsFix, "fix"},            {RecordType::TotalStation, "total-station"},
+    {RecordType::ScanProfile, "scan"},      {RecordType::CameraFrame, "camera"},
+};
+
+template <class T>
+void put_le(std::byte* p, T v) {
+  std::memcpy(p, &v, sizeof(T));
+}
+template <class T>
+T get_le(const std::byte* p) {
+  T v;
+  std::memcpy(&v, p, sizeof(T));
+  return v;
+}
+
+}  // namespace
+
+std::string_view type_name(RecordType t) {
+  for (const auto& e : kTypeNames)
+    if (e.type == t) return e.name;
+  return "unknown";
+}
+
+std::optional<RecordType> type_from_name(std::string_view name) {
+  for (const auto& e : kTypeNames)
+    if (e.name == name) return e.type;
+  return std::nullopt;
+}
+
+std::string_view clock_state_name(ClockState s) {
+  switch (s) {
+    case ClockState::Free: return "FREE";
+    case ClockState::Coarse: return "COARSE";
+    case ClockState::Locking: return "LOCKING";
+    case ClockState::Locked: return "LOCKED";
+    case ClockState::Holdover: return "HOLDOVER";
+  }
+  return "UNKNOWN";
+}
+
+std::string_view device_state_name(DeviceState s) {
+  switch (s) {
+    case DeviceState::Connected: return "connected";
+    case DeviceState::Disconnected: return "disconnected";
+    case DeviceState::Error: return "error";
+  }
+  return "unknown";
+}
+
+uint32_t crc32c(std::span<const std::byte> data, uint32_t crc) {
+  crc = ~crc;
+  for (std::byte b : data) crc = kCrcTable[(crc ^ static_cast<uint8_t>(b)) & 0xFFu] ^ (crc >> 8);
+  return ~crc;
+}
+
+size_t encode_record(const RecordHeader& h, std::span<const std::byte> payload,
+                     std::span<std::byte> out) {
+  std::byte* p = out.data();
+  put_le<uint32_t>(p + 0, kSyncMarker);
+  put_le<uint16_t>(p + 4, static_cast<uint16_t>(h.type));
+  put_le<uint16_t>(p + 6, h.source);
+  put_le<uint32_t>(p + 8, h.flags);
+  put_le<uint32_t>(p + 12, static_cast<uint32_t>(payload.size()));
+  put_le<uint64_t>(p + 16, h.sequence);
+  put_le<int64_t>(p + 24, h.host_time.ns());
+  put_le<int64_t>(p + 32, h.gps_time_ns);
+  if (!payload.empty()) std::memcpy(p + kHeaderSize, payload.data(), payload.size());
+  const size_t body = kHeaderSize + payload.size();
+  put_le<uint32_t>(p + body, crc32c({p, body}));
+  return body + kCrcSize;
+}
+
+DecodeStatus decode_record(std::span<const std::byte> in, RecordHeader& h,
+                           std::span<const std::byte>& payload, size_t& consumed) {
+  if (in.size() < 4) return DecodeStatus::NeedMore;
+  const std::byte* p = in.data();
+  if (get_le<uint32_t>(p) != kSyncMarker) return DecodeStatus::BadSync;
+  if (in.size() < kHeaderSize) return DecodeStatus::NeedMore;
+  const auto len = get_le<uint32_t>(p + 12);
+  if (len > kMaxPayload) return DecodeStatus::BadLength;
+  if (in.size() < encoded_size(len)) return DecodeStatus::NeedMore;
+  const size_t body = kHeaderSize + len;
+  if (crc32c({p, body}) != get_le<uint32_t>(p + body)) return DecodeStatus::BadCrc;
+  h.type = static_cast<RecordType>(get_le<uint16_t>(p + 4));
+  h.source = get_le<uint16_t>(p + 6);
+  h.flags = get_le<uint32_t>(p + 8);
+  h.payload_len = len;
+  h.sequence = get_le<uint64_t>(p + 16);
+  h.host_time = HostTime::from_ns(get_le<int64_t>(p + 24));
+  h.gps_time_ns = get_le<int64_t>(p + 32);
+  payload = in.subspan(kHeaderSize, len);
+  consumed = body + kCrcSize;
+  return DecodeStatus::Ok;
+}
+
+// ---- payloads -----------------------------------------------------------------------------------
+
+void AdcFrame::encode(std::vector<std::byte>& out) const {
+  ByteWriter w(out);
+  w.put<int64_t>(scan_duration.ns());
+  w.put<uint16_t>(static_cast<uint16_t>(raw.size()));
+  for (int32_t r : raw) w.put(r);
+  for (size_t i = 0; i < raw.size(); ++i) w.put<double>(i < volts.size() ? volts[i] : std::nan(""));
+}
+bool AdcFrame::decode(std::span<const std::byte> in, AdcFrame& f) {
+  ByteReader r(in);
+  f.scan_duration = Duration::from_ns(r.get<int64_t>());
+  const auto n = r.get<uint16_t>();
+  if (!r.ok() || r.remaining() != size_t{n} * 12) return false;
+  f.raw.resize(n);
+  f.volts.resize(n);
+  for (auto& v : f.raw) v = r.get<int32_t>();
+  for (auto& v : f.volts) v = r.get<double>();
+  return r.done();
+}
+
+void OdometerSample::encode(std::vector<std::byte>& out) const {
+  ByteWriter w(out);
+  w.put<uint8_t>(static_cast<uint8_t>(counts.size()));
+  for (int64_t c : counts) w.put(c);
+}
+bool OdometerSample::decode(std::span<const std::byte> in, OdometerSample& s) {
+  ByteReader r(in);
+  const auto n = r.get<uint8_t>();
+  if (!r.ok() || r.remaining() != size_t{n} * 8) return false;
+  s.counts.resize(n);
+  for (auto& c : s.counts) c = r.get<int64_t>();
+  return r.done();
+}
+
+void PpsEvent::encode(std::vector<std::byte>& out) const {
+  ByteWriter w(out);
+  w.put(source_sequence);
+  w.put(assert_edge);
+  w.put(static_cast<uint8_t>(domain));
+  w.put(raw_stamp_ns);
+  w.put(conversion_uncertainty_ns);
+}
+bool PpsEvent::decode(std::span<const std::byte> in, PpsEvent& e) {
+  ByteReader r(in);
+  e.source_sequence = r.get<uint64_t>();
+  e.assert_edge = r.get<uint8_t>();
+  e.domain = static_cast<ClockDomain>(r.get<uint8_t>());
+  e.raw_stamp_ns = r.get<int64_t>();
+  e.conversion_uncertainty_ns = r.get<int64_t>();
+  return r.done();
+}
+
+void TimeMessage::encode(std::vector<std::byte>& out) const {
+  ByteWriter w(out);
+  w.put<int64_t>(reported.ns());
+  w.put(static_cast<uint8_t>(kind));
+  w.put(gps_source);
+}
+bool TimeMessage::decode(std::span<const std::byte> in, TimeMessage& m) {
+  ByteReader r(in);
+  m.reported = GpsTime::from_ns(r.get<int64_t>());
+  m.kind = static_cast<TimeMessageKind>(r.get<uint8_t>());
+  m.gps_source = r.get<uint16_t>();
+  return r.done();
+}
+
+void ClockModelState::encode(std::vector<std::byte>& out) const {
+  ByteWriter w(out);
+  w.put(static_cast<uint8_t>(state));
+  w.put<int64_t>(ref_host.ns());
+  w.put<int64_t>(ref_gps.ns());
+  w.put(drift_ppm);
+  w.put<int64_t>(error_bound.ns());
+  w.put(jitter_rms_ns);
+  w.put(pulses_used);
+  w.put(step);
+}
+bool ClockModelState::decode(std::span<const std::byte> in, ClockModelState& m) {
+  ByteReader r(in);
+  m.state = static_cast<ClockState>(r.get<uint8_t>());
+  m.ref_host = HostTime::from_ns(r.get<int64_t>());
+  m.ref_gps = GpsTime::from_ns(r.get<int64_t>());
+  m.drift_ppm = r.get<double>();
+  m.error_bound = Duration::from_ns(r.get<int64_t>());
+  m.jitter_rms_ns = r.get<double>();
+  m.pulses_used = r.get<uint32_t>();
+  m.step = r.get<uint8_t>();
+  return r.done() && static_cast<uint8_t>(m.state) <= 4;
+}
+
+void Gap::encode(std::vector<std::byte>& out) const {
+  ByteWriter w(out);
+  w.put(lost_records);
+  w.put(lost_bytes);
+  w.put<int64_t>(first_lost.ns());
+  w.put<int64_t>(last_lost.ns());
+  w.put(reason);
+}
+bool Gap::decode(std::span<const std::byte> in, Gap& g) {
+  ByteReader r(in);
+  g.lost_records = r.get<uint64_t>();
+  g.lost_bytes = r.get<uint64_t>();
+  g.first_lost = HostTime::from_ns(r.get<int64_t>());
+  g.last_lost = HostTime::from_ns(r.get<int64_t>());
+  g.reason = r.get<uint8_t>();
+  return r.done();
+}
+
+void Marker::encode(std::vector<std::byte>& out) const { ByteWriter(out).put_string(text); }
+bool Marker::decode(std::span<const std::byte> in, Marker& m) {
+  ByteReader r(in);
+  return r.get_string(m.text) && r.done();
+}
+
+void DeviceStatus::encode(std::vector<std::byte>& out) const {
+  ByteWriter w(out);
+  w.put(static_cast<uint8_t>(state));
+  w.put(error_count);
+  w.put_string(text);
+}
+bool DeviceStatus::decode(std::span<const std::byte> in, DeviceStatus& s) {
+  ByteReader r(in);
+  s.state = static_cast<DeviceState>(r.get<uint8_t>());
+  s.error_count = r.get<uint32_t>();
+  return r.get_string(s.text) && r.done();
+}
+
+void ConfigBlob::encode(std::vector<std::byte>& out) const {
+  ByteWriter w(out);
+  w.put_string(name);
+  w.put_string(content);
+}
+bool ConfigBlob::decode(std::span<const std::byte> in, ConfigBlob& b) {
+  ByteReader r(in);
+  return r.get_string(b.name) && r.get_string(b.content) && r.done();
+}
+
+void GpsFix::encode(std::vector<std::byte>& out) const {
+  ByteWriter w(out);
+  w.put<int64_t>(epoch.ns());
+  for (double v : {lat_deg, lon_deg, alt_msl_m, geoid_sep_m, hdop, sigma_lat_m, sigma_lon_m,
+                   sigma_alt_m, grid_north_m, grid_east_m})
+    w.put(v);
+  w.put(quality);
+  w.put(satellites);
+}
+bool GpsFix::decode(std::span<const std::byte> in, GpsFix& f) {
+  ByteReader r(in);
+  f.epoch = GpsTime::from_ns(r.get<int64_t>());
+  for (double* v : {&f.lat_deg, &f.lon_deg, &f.alt_msl_m, &f.geoid_sep_m, &f.hdop, &f.sigma_lat_m,
+                    &f.sigma_lon_m, &f.sigma_alt_m, &f.grid_north_m, &f.grid_east_m})
+    *v = r.get<double>();
+  f.quality = r.get<uint8_t>();
+  f.satellites = r.get<uint8_t>();
+  return r.done();
+}
+
+}  // namespace trolley::log

@@ -1,0 +1,222 @@
+#pragma once
+// Record types of the trolley log and their payloads: the contract between drivers, the daemon,
+// the simulator, processing and tools. The byte layout is specified in docs/log-format.md; every
+// multi-byte integer is little-endian, doubles are IEEE-754 binary64 little-endian.
+//
+// Changing a payload layout or a header field is a format change: bump kFormatVersion and follow
+// the rule in docs/log-format.md. Adding a new record type is not (readers skip unknown types).
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "timing/time.hpp"
+
+namespace trolley::log {
+
+inline constexpr uint16_t kFormatVersion = 1;
+
+/// Record type codes. Values are part of the on-disk format: never renumber.
+enum class RecordType : uint16_t {
+  RawBytes = 1,        ///< bytes of a stream as received; header host time = first byte (back-dated)
+  AdcFrame = 2,        ///< one scan of all ADC channels; header host time = mid-scan
+  OdometerSample = 3,  ///< counts of every wheel; header host time = sample time
+  PpsEvent = 4,        ///< one PPS edge; header host time = edge converted to CLOCK_MONOTONIC
+  TimeMessage = 5,     ///< a GPS second reported by a receiver message; host time = arrival
+  ClockModel = 6,      ///< state of the live HostTime -> GpsTime model after an update
+  Gap = 7,             ///< records/bytes lost by a producer (full ring, device overrun)
+  Marker = 8,          ///< operator text (kilometre post, switch, ...)
+  DeviceStatus = 9,    ///< a device connected, disconnected or failed
+  ConfigBlob = 10,     ///< a named configuration or calibration file, verbatim
+  GpsFix = 11,         ///< a decoded position fix (beside the raw NMEA it came from)
+  // Reserved for later issues (layouts defined there):
+  TotalStation = 20,
+  ScanProfile = 21,
+  CameraFrame = 22,
+};
+
+/// Printable name ("raw", "adc", "odometer", "pps", "time", "clock", "gap", "marker", "status",
+/// "config", "fix", ...); "unknown" for codes this build does not know.
+std::string_view type_name(RecordType t);
+/// Inverse of type_name(); nullopt for an unknown name.
+std::optional<RecordType> type_from_name(std::string_view name);
+
+/// Header flag bits.
+enum RecordFlags : uint32_t {
+  kFlagNone = 0,
+  kFlagGpsTimeCoarse = 1u << 0,   ///< gps_time comes from a COARSE (no PPS) clock model
+  kFlagGpsTimeHoldover = 1u << 1, ///< gps_time comes from a model in HOLDOVER
+  kFlagSimulated = 1u << 2,       ///< written by trolley-sim, not by real hardware
+};
+
+/// Source id 0 is the daemon itself (markers, clock model, config blobs). Drivers get 1.. in
+/// configuration order; the manifest maps ids to names.
+inline constexpr uint16_t kDaemonSource = 0;
+
+/// The fixed 40-byte record header (see docs/log-format.md). The sync marker and the CRC32C that
+/// follows the payload are added by the encoder.
+struct RecordHeader {
+  RecordType type = RecordType::RawBytes;
+  uint16_t source = 0;
+  uint32_t flags = 0;
+  uint32_t payload_len = 0;
+  uint64_t sequence = 0;    ///< per source, starts at 0, +1 per record the source produced
+  HostTime host_time;
+  int64_t gps_time_ns = kUnknownTimeNs;  ///< GpsTime ns or kUnknownTimeNs
+
+  std::optional<GpsTime> gps_time() const {
+    if (gps_time_ns == kUnknownTimeNs) return std::nullopt;
+    return GpsTime::from_ns(gps_time_ns);
+  }
+};
+
+inline constexpr uint32_t kSyncMarker = 0x524C5254;  ///< bytes "TRLR" on disk
+inline constexpr size_t kHeaderSize = 40;
+inline constexpr size_t kCrcSize = 4;
+inline constexpr uint32_t kMaxPayload = 16u << 20;   ///< 16 MiB; larger lengths are corruption
+
+/// Size of an encoded record with the given payload length.
+constexpr size_t encoded_size(size_t payload_len) { return kHeaderSize + payload_len + kCrcSize; }
+
+/// CRC-32C (Castagnoli, reflected, init/xorout 0xFFFFFFFF), as used for every record.
+uint32_t crc32c(std::span<const std::byte> data, uint32_t crc = 0);
+
+/// Writes header + payload + CRC into `out` (which must hold encoded_size(payload.size()) bytes);
+/// header.payload_len is taken from payload.size(). Returns the bytes written.
+size_t encode_record(const RecordHeader& header, std::span<const std::byte> payload,
+                     std::span<std::byte> out);
+
+enum class DecodeStatus { Ok, NeedMore, BadSync, BadLength, BadCrc };
+/// Decodes one record at the start of `in`. On Ok, `header`, `payload` (a view into `in`) and
+/// `consumed` are set. Never throws, never reads past `in`.
+DecodeStatus decode_record(std::span<const std::byte> in, RecordHeader& header,
+                           std::span<const std::byte>& payload, size_t& consumed);
+
+// ---- payloads ---------------------------------------------------------------------------------
+// Each payload has encode() appending its bytes to a buffer and decode() returning false (and
+// leaving the output unspecified) on a payload of the wrong size or with inconsistent counts.
+
+/// RawBytes: just the bytes. The header's host time is the arrival time of the first byte.
+/// (No struct: the payload is the data.)
+
+/// AdcFrame: one scan. Raw converter counts are the measurement; volts are derived with the
+/// scaling the driver documents and are logged so that nothing downstream needs the register map.
+struct AdcFrame {
+  Duration scan_duration;        ///< first to last channel conversion
+  std::vector<int32_t> raw;      ///< converter counts, channel order as configured
+  std::vector<double> volts;     ///< same channels, V
+  void encode(std::vector<std::byte>& out) const;
+  static bool decode(std::span<const std::byte> in, AdcFrame& out);
+};
+
+/// OdometerSample: one reading of every wheel. Counts are signed, unwrapped quadrature edges
+/// since the driver started (+ = trolley forward), per wheel so differential odometry is possible.
+struct OdometerSample {
+  std::vector<int64_t> counts;   ///< per wheel: [0] = left, [1] = right, ...
+  void encode(std::vector<std::byte>& out) const;
+  static bool decode(std::span<const std::byte> in, OdometerSample& out);
+};
+
+/// Clock domain of a raw timestamp.
+enum class ClockDomain : uint8_t { Monotonic = 1, Realtime = 2, Simulated = 3 };
+
+/// PpsEvent: one edge. The header host time is the edge in CLOCK_MONOTONIC; the raw stamp is kept
+/// in its own domain with the conversion uncertainty, so processing can redo the conversion.
+struct PpsEvent {
+  uint64_t source_sequence = 0;  ///< the kernel's / source's own pulse counter
+  uint8_t assert_edge = 1;       ///< 1 = assert (leading) edge, 0 = clear edge
+  ClockDomain domain = ClockDomain::Monotonic;
+  int64_t raw_stamp_ns = 0;      ///< edge time in `domain`
+  int64_t conversion_uncertainty_ns = 0;  ///< half-width of the domain conversion bracket
+  void encode(std::vector<std::byte>& out) const;
+  static bool decode(std::span<const std::byte> in, PpsEvent& out);
+};
+
+/// Which sentence reported a GPS second.
+enum class TimeMessageKind : uint8_t { Zda = 1, Rmc = 2, Gga = 3, Pjk = 4, Ggk = 5, Gns = 6, Other = 255 };
+
+/// TimeMessage: "the receiver says it was this GPS time at the last pulse". Header host time is
+/// the arrival time of the message's first byte.
+struct TimeMessage {
+  GpsTime reported;             ///< the epoch the message reports (GPS scale)
+  TimeMessageKind kind = TimeMessageKind::Other;
+  uint16_t gps_source = 0;      ///< source id of the receiver that sent it
+  void encode(std::vector<std::byte>& out) const;
+  static bool decode(std::span<const std::byte> in, TimeMessage& out);
+};
+
+/// Clock-model states (docs/timing.md).
+enum class ClockState : uint8_t { Free = 0, Coarse = 1, Locking = 2, Locked = 3, Holdover = 4 };
+std::string_view clock_state_name(ClockState s);
+
+/// ClockModel: gps(t_host) = ref_gps + (t_host - ref_host) * (1 + drift_ppm * 1e-6).
+struct ClockModelState {
+  ClockState state = ClockState::Free;
+  HostTime ref_host;
+  GpsTime ref_gps;
+  double drift_ppm = 0.0;
+  Duration error_bound;          ///< bound on |true - modelled| GPS time at ref_host
+  double jitter_rms_ns = 0.0;    ///< RMS of fit residuals
+  uint32_t pulses_used = 0;
+  uint8_t step = 0;              ///< 1 when this update stepped time beyond the previous bound
+  void encode(std::vector<std::byte>& out) const;
+  static bool decode(std::span<const std::byte> in, ClockModelState& out);
+};
+
+/// Gap: a producer lost data. The header source is the producer that lost it.
+struct Gap {
+  uint64_t lost_records = 0;
+  uint64_t lost_bytes = 0;
+  HostTime first_lost;           ///< host time of the first record lost
+  HostTime last_lost;            ///< host time of the last record lost
+  uint8_t reason = 0;            ///< 1 = ring full, 2 = device overrun, 3 = writer stopped
+  void encode(std::vector<std::byte>& out) const;
+  static bool decode(std::span<const std::byte> in, Gap& out);
+};
+
+/// Marker: operator text, UTF-8.
+struct Marker {
+  std::string text;
+  void encode(std::vector<std::byte>& out) const;
+  static bool decode(std::span<const std::byte> in, Marker& out);
+};
+
+enum class DeviceState : uint8_t { Connected = 1, Disconnected = 2, Error = 3 };
+std::string_view device_state_name(DeviceState s);
+
+/// DeviceStatus: a state change or an error of the header's source.
+struct DeviceStatus {
+  DeviceState state = DeviceState::Connected;
+  uint32_t error_count = 0;      ///< errors of this source so far
+  std::string text;              ///< human-readable reason, e.g. "read: EIO", "checksum"
+  void encode(std::vector<std::byte>& out) const;
+  static bool decode(std::span<const std::byte> in, DeviceStatus& out);
+};
+
+/// ConfigBlob: a file snapshot ("trolleyd.toml", "calibration.toml").
+struct ConfigBlob {
+  std::string name;
+  std::string content;
+  void encode(std::vector<std::byte>& out) const;
+  static bool decode(std::span<const std::byte> in, ConfigBlob& out);
+};
+
+/// GpsFix: a decoded position (absent values are NaN).
+struct GpsFix {
+  GpsTime epoch;                 ///< time of the fix (GPS scale)
+  double lat_deg = 0, lon_deg = 0;
+  double alt_msl_m = 0;          ///< orthometric height (GGA field 9)
+  double geoid_sep_m = 0;        ///< geoid separation (GGA field 11); ellipsoidal = alt + sep
+  double hdop = 0;
+  double sigma_lat_m = 0, sigma_lon_m = 0, sigma_alt_m = 0;  ///< from GST; NaN when absent
+  double grid_north_m = 0, grid_east_m = 0;  ///< from PTNL,PJK; NaN when absent
+  uint8_t quality = 0;           ///< GGA quality code (0 invalid, 1 single, 2 DGPS, 4 RTK fixed, 5 float, ...)
+  uint8_t satellites = 0;
+  void encode(std::vector<std::byte>& out) const;
+  static bool decode(std::span<const std::byte> in, GpsFix& out);
+};
+
+}  // namespace trolley::log

@@ -1,0 +1,12 @@
+# systemd/: unit, sysusers.d and tmpfiles.d entries (see issue 6).
+foreach(_f trolleyd.service)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${_f})
+    install(FILES ${_f} DESTINATION lib/systemd/system)
+  endif()
+endforeach()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/trolley-sysusers.conf)
+  install(FILES trolley-sysusers.conf DESTINATION lib/sysusers.d RENAME trolley.conf)
+endif()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/trolley-tmpfiles.conf)
+  install(FILES trolley-tmpfiles.conf DESTINATION lib/tmpfiles.d RENAME trolley.conf)
+endif()

@@ -1,0 +1,6 @@
+trolley_add_subdirs()
+file(GLOB _fragments ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)
+list(SORT _fragments)
+foreach(_f IN LISTS _fragments)
+  include(${_f})
+endforeach()

@@ -1,0 +1,1 @@
+trolley_add_subdirs()

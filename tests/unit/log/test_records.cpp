@@ -1,0 +1,94 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+
+#include "daq/log/records.hpp"
+
+using namespace trolley;
+using namespace trolley::log;
+
+namespace {
+std::span<const std::byte> as_bytes(const char* s) {
+  return {reinterpret_cast<const std::byte*>(s), std::strlen(s)};
+}
+}  // namespace
+
+TEST(Crc32c, MatchesTheStandardCheckValue) {
+  // CRC-32C check value of "123456789" (RFC 3720 / the Castagnoli catalogue): 0xE3069283.
+  EXPECT_EQ(crc32c(as_bytes("123456789")), 0xE3069283u);
+  // Incremental use gives the same result as one call.
+  EXPECT_EQ(crc32c(as_bytes("56789"), crc32c(as_bytes("1234"))), 0xE3069283u);
+}
+
+TEST(Record, RoundTripAndCrcDetectsEveryFlippedBit) {
+  RecordHeader h;
+  h.type = RecordType::Marker;
+  h.source = 3;
+  h.flags = kFlagSimulated;
+  h.sequence = 42;
+  h.host_time = HostTime::from_ns(123456789);
+  h.gps_time_ns = 987654321;
+  Marker m{"km 12.345 switch 7"};
+  std::vector<std::byte> payload;
+  m.encode(payload);
+  std::vector<std::byte> buf(encoded_size(payload.size()));
+  ASSERT_EQ(encode_record(h, payload, buf), buf.size());
+
+  RecordHeader out;
+  std::span<const std::byte> pl;
+  size_t used = 0;
+  ASSERT_EQ(decode_record(buf, out, pl, used), DecodeStatus::Ok);
+  EXPECT_EQ(used, buf.size());
+  EXPECT_EQ(out.type, RecordType::Marker);
+  EXPECT_EQ(out.source, 3);
+  EXPECT_EQ(out.sequence, 42u);
+  EXPECT_EQ(out.host_time, h.host_time);
+  ASSERT_TRUE(out.gps_time());
+  EXPECT_EQ(out.gps_time()->ns(), 987654321);
+  Marker m2;
+  ASSERT_TRUE(Marker::decode(pl, m2));
+  EXPECT_EQ(m2.text, m.text);
+
+  for (size_t byte = 4; byte < buf.size(); ++byte) {
+    for (int bit = 0; bit < 8; ++bit) {
+      auto bad = buf;
+      bad[byte] ^= std::byte(1u << bit);
+      const auto st = decode_record(bad, out, pl, used);
+      EXPECT_NE(st, DecodeStatus::Ok) << "byte " << byte << " bit " << bit;
+    }
+  }
+  EXPECT_EQ(decode_record(std::span(buf).first(buf.size() - 1), out, pl, used), DecodeStatus::NeedMore);
+}
+
+TEST(Payloads, RoundTrip) {
+  AdcFrame f{Duration::from_us(160), {1, -2, 32767, -32768}, {0.1, -0.2, 4.8, 0.0}};
+  std::vector<std::byte> b;
+  f.encode(b);
+  AdcFrame f2;
+  ASSERT_TRUE(AdcFrame::decode(b, f2));
+  EXPECT_EQ(f2.raw, f.raw);
+  EXPECT_EQ(f2.volts, f.volts);
+  EXPECT_EQ(f2.scan_duration, f.scan_duration);
+  b.pop_back();
+  EXPECT_FALSE(AdcFrame::decode(b, f2));
+
+  ClockModelState c;
+  c.state = ClockState::Holdover;
+  c.drift_ppm = 35.25;
+  c.error_bound = Duration::from_us(12);
+  b.clear();
+  c.encode(b);
+  ClockModelState c2;
+  ASSERT_TRUE(ClockModelState::decode(b, c2));
+  EXPECT_EQ(c2.state, ClockState::Holdover);
+  EXPECT_EQ(c2.drift_ppm, 35.25);
+  b[0] = std::byte{9};  // no such state
+  EXPECT_FALSE(ClockModelState::decode(b, c2));
+}
+
+TEST(TypeNames, RoundTrip) {
+  for (auto t : {RecordType::RawBytes, RecordType::AdcFrame, RecordType::PpsEvent, RecordType::Gap})
+    EXPECT_EQ(type_from_name(type_name(t)), t);
+  EXPECT_FALSE(type_from_name("nonsense"));
+}
