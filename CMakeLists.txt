@@ -97,9 +97,13 @@ function(trolley_test name)
   if(NOT A_TIMEOUT)
     set(A_TIMEOUT 300)
   endif()
+  if(NOT A_LABELS)
+    set(A_LABELS unit)
+  endif()
   gtest_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-    DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT ${A_TIMEOUT} LABELS "${A_LABELS}"
-    ENVIRONMENT "TROLLEY_BUILD_DIR=${PROJECT_BINARY_DIR};TROLLEY_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+    DISCOVERY_MODE PRE_TEST
+    PROPERTIES TIMEOUT ${A_TIMEOUT} LABELS "${A_LABELS}"
+      ENVIRONMENT "TROLLEY_BUILD_DIR=${PROJECT_BINARY_DIR};TROLLEY_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endfunction()
 
 # trolley_fuzzer(<name> SOURCES ... [DEPS ...]): a libFuzzer target (clang, TROLLEY_FUZZ=ON),
@@ -128,11 +132,12 @@ endif()
 # trolley_add_subdirs(): adds every direct child folder that has a CMakeLists.txt, so a new
 # module folder is picked up without editing its parent.
 macro(trolley_add_subdirs)
+  set(_exclude ${ARGN})
   file(GLOB _children LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*)
   list(SORT _children)
   foreach(_child IN LISTS _children)
     if(IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${_child} AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${_child}/CMakeLists.txt
-       AND NOT _child STREQUAL "log")
+       AND NOT _child IN_LIST _exclude)
       add_subdirectory(${_child})
     endif()
   endforeach()

@@ -11,7 +11,8 @@ PACKAGES=(
   nlohmann-json3-dev pps-tools libsystemd-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev python3 python3-pymodbus python3-serial
-  systemd chromium nodejs npm util-linux procps
+  # nodejs on these machines ships npm itself (Debian's npm package conflicts with it)
+  systemd chromium nodejs util-linux procps
 )
 
 missing=()
