@@ -148,15 +148,21 @@ bool AdcFrame::decode(std::span<const std::byte> in, AdcFrame& f) {
 
 void OdometerSample::encode(std::vector<std::byte>& out) const {
   ByteWriter w(out);
-  w.put<uint8_t>(static_cast<uint8_t>(counts.size()));
-  for (int64_t c : counts) w.put(c);
+  w.put<uint8_t>(static_cast<uint8_t>(wheels.size()));
+  for (const auto& c : wheels) {
+    w.put(c.forward);
+    w.put(c.backward);
+  }
 }
 bool OdometerSample::decode(std::span<const std::byte> in, OdometerSample& s) {
   ByteReader r(in);
   const auto n = r.get<uint8_t>();
-  if (!r.ok() || r.remaining() != size_t{n} * 8) return false;
-  s.counts.resize(n);
-  for (auto& c : s.counts) c = r.get<int64_t>();
+  if (!r.ok() || r.remaining() != size_t{n} * 16) return false;
+  s.wheels.resize(n);
+  for (auto& c : s.wheels) {
+    c.forward = r.get<uint64_t>();
+    c.backward = r.get<uint64_t>();
+  }
   return r.done();
 }
 

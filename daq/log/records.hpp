@@ -112,10 +112,19 @@ struct AdcFrame {
   static bool decode(std::span<const std::byte> in, AdcFrame& out);
 };
 
-/// OdometerSample: one reading of every wheel. Counts are signed, unwrapped quadrature edges
-/// since the driver started (+ = trolley forward), per wheel so differential odometry is possible.
+/// Counts of one wheel since the driver started, unwrapped (never wrap, never decrease):
+/// quadrature edges (or counter pulses) moving forward and moving backward, kept apart so that
+/// direction changes and differential odometry stay visible. Net travel = forward - backward.
+struct WheelCounts {
+  uint64_t forward = 0;
+  uint64_t backward = 0;
+  int64_t net() const { return static_cast<int64_t>(forward) - static_cast<int64_t>(backward); }
+  bool operator==(const WheelCounts&) const = default;
+};
+
+/// OdometerSample: one reading of every wheel; header host time = sample time.
 struct OdometerSample {
-  std::vector<int64_t> counts;   ///< per wheel: [0] = left, [1] = right, ...
+  std::vector<WheelCounts> wheels;   ///< [0] = left, [1] = right (body frame y left), ...
   void encode(std::vector<std::byte>& out) const;
   static bool decode(std::span<const std::byte> in, OdometerSample& out);
 };
