@@ -1,0 +1,30 @@
+#pragma once
+// report.html: one self-contained page (no network at view time) with zoomable, cursor-synced
+// charts of plan, height, cant, twist, gauge and gradient against chainage, each with its 1-sigma
+// band, one series per pass. Charts are drawn by uPlot (npm package `uplot`, MIT), whose files
+// are inlined into the page from an assets directory (see report_assets_dir()).
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "processing/products/table.hpp"
+
+namespace trolley::products {
+
+/// Where the uPlot files are: $TROLLEY_REPORT_ASSETS if set, else the build tree's
+/// report-assets/node_modules/uplot/dist (compile-time path), else the installed
+/// <prefix>/share/trolley/report. Returns the first that holds uPlot.iife.min.js, or "".
+std::string report_assets_dir();
+
+struct ReportInput {
+  std::string title;             ///< e.g. the run name
+  const Table* track = nullptr;  ///< resampled products (track.csv columns, incl. `pass`)
+  nlohmann::json summary;        ///< summary.json, shown as a table of key figures
+};
+
+/// Writes the page. False with `error` when the assets are missing or the file cannot be
+/// written.
+bool write_report(const std::string& path, const ReportInput& in, const std::string& assets_dir,
+                  std::string& error);
+
+}  // namespace trolley::products

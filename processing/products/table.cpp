@@ -1,0 +1,179 @@
+#include "processing/products/table.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+
+namespace trolley::products {
+
+size_t Table::add(std::string name, std::vector<double> values) {
+  names_.push_back(std::move(name));
+  cols_.push_back(std::move(values));
+  return cols_.size() - 1;
+}
+
+std::vector<double>& Table::col(const std::string& name) {
+  for (size_t i = 0; i < names_.size(); ++i)
+    if (names_[i] == name) return cols_[i];
+  throw std::out_of_range("no column " + name);
+}
+const std::vector<double>& Table::col(const std::string& name) const {
+  return const_cast<Table*>(this)->col(name);
+}
+bool Table::has(const std::string& name) const {
+  return std::find(names_.begin(), names_.end(), name) != names_.end();
+}
+
+bool Table::write_csv(const std::string& path, std::string& error, int precision) const {
+  const size_t n = rows();
+  for (size_t i = 0; i < cols_.size(); ++i) {
+    if (cols_[i].size() != n) {
+      error = "column " + names_[i] + " has " + std::to_string(cols_[i].size()) + " rows, expected " +
+              std::to_string(n);
+      return false;
+    }
+  }
+  FILE* f = std::fopen(path.c_str(), "w");
+  if (!f) {
+    error = path + ": cannot create";
+    return false;
+  }
+  std::string line;
+  for (size_t i = 0; i < names_.size(); ++i) line += (i ? "," : "") + names_[i];
+  line += '\n';
+  std::fputs(line.c_str(), f);
+  char buf[64];
+  for (size_t r = 0; r < n; ++r) {
+    line.clear();
+    for (size_t c = 0; c < cols_.size(); ++c) {
+      if (c) line += ',';
+      const double v = cols_[c][r];
+      if (std::isfinite(v)) {
+        std::snprintf(buf, sizeof buf, "%.*g", precision, v);
+        line += buf;
+      }
+    }
+    line += '\n';
+    std::fputs(line.c_str(), f);
+  }
+  const bool ok = std::ferror(f) == 0;
+  if (std::fclose(f) != 0 || !ok) {
+    error = path + ": write failed";
+    return false;
+  }
+  return true;
+}
+
+std::optional<Table> read_csv(const std::string& path, std::string& error) {
+  std::ifstream f(path);
+  if (!f) {
+    error = path + ": cannot open";
+    return std::nullopt;
+  }
+  std::string line;
+  if (!std::getline(f, line)) {
+    error = path + ": empty";
+    return std::nullopt;
+  }
+  Table t;
+  {
+    std::stringstream ss(line);
+    std::string name;
+    while (std::getline(ss, name, ',')) t.add(name);
+  }
+  std::vector<std::vector<double>*> cols;
+  for (const auto& n : t.names()) cols.push_back(&t.col(n));
+  size_t lineno = 1;
+  while (std::getline(f, line)) {
+    ++lineno;
+    if (line.empty()) continue;
+    size_t c = 0, start = 0;
+    for (;;) {
+      const size_t end = line.find(',', start);
+      const std::string field = line.substr(start, end == std::string::npos ? std::string::npos : end - start);
+      if (c >= cols.size()) {
+        error = path + ":" + std::to_string(lineno) + ": too many fields";
+        return std::nullopt;
+      }
+      double v = std::nan("");
+      if (!field.empty()) {
+        char* stop = nullptr;
+        v = std::strtod(field.c_str(), &stop);
+        if (stop == field.c_str()) {
+          error = path + ":" + std::to_string(lineno) + ": not a number: " + field;
+          return std::nullopt;
+        }
+      }
+      cols[c++]->push_back(v);
+      if (end == std::string::npos) break;
+      start = end + 1;
+    }
+    if (c != cols.size()) {
+      error = path + ":" + std::to_string(lineno) + ": expected " + std::to_string(cols.size()) + " fields";
+      return std::nullopt;
+    }
+  }
+  return t;
+}
+
+Table resample(const Table& in, const std::string& axis, double step, const std::string& group,
+               const std::vector<std::string>& nearest) {
+  Table out;
+  for (const auto& n : in.names()) out.add(n);
+  const auto& x = in.col(axis);
+  const size_t n = in.rows();
+  std::vector<double> grp = group.empty() ? std::vector<double>(n, 0.0) : in.col(group);
+  std::vector<bool> is_nearest(in.columns(), false);
+  for (size_t c = 0; c < in.columns(); ++c)
+    is_nearest[c] = std::find(nearest.begin(), nearest.end(), in.names()[c]) != nearest.end() ||
+                    in.names()[c] == group;
+
+  size_t i = 0;
+  while (i < n) {
+    // One group: rows [i, j) with the same group value.
+    size_t j = i;
+    while (j < n && grp[j] == grp[i]) ++j;
+    // Monotonic subsequence in the group's dominant direction.
+    std::vector<size_t> idx;
+    const bool increasing = x[j - 1] >= x[i];
+    for (size_t k = i; k < j; ++k) {
+      if (!std::isfinite(x[k])) continue;
+      if (idx.empty() || (increasing ? x[k] > x[idx.back()] : x[k] < x[idx.back()])) idx.push_back(k);
+    }
+    if (idx.size() >= 2) {
+      const double lo = std::min(x[idx.front()], x[idx.back()]);
+      const double hi = std::max(x[idx.front()], x[idx.back()]);
+      const double first = std::ceil(lo / step - 1e-9) * step;
+      const long count = static_cast<long>(std::floor((hi - first) / step + 1e-9)) + 1;
+      for (long s = 0; s < count; ++s) {
+        const double xs = increasing ? first + static_cast<double>(s) * step
+                                     : first + static_cast<double>(count - 1 - s) * step;
+        // Find bracketing indices in idx (x monotonic in the chosen direction).
+        size_t a = 0, b = idx.size() - 1;
+        while (b - a > 1) {
+          const size_t m = (a + b) / 2;
+          const bool left = increasing ? x[idx[m]] <= xs : x[idx[m]] >= xs;
+          (left ? a : b) = m;
+        }
+        const double xa = x[idx[a]], xb = x[idx[b]];
+        const double w = xb != xa ? (xs - xa) / (xb - xa) : 0.0;
+        for (size_t c = 0; c < in.columns(); ++c) {
+          const auto& v = in.col(c);
+          double val;
+          if (in.names()[c] == axis) val = xs;
+          else if (is_nearest[c]) val = w < 0.5 ? v[idx[a]] : v[idx[b]];
+          else val = v[idx[a]] + w * (v[idx[b]] - v[idx[a]]);
+          out.col(out.names()[c]).push_back(val);
+        }
+      }
+    }
+    i = j;
+  }
+  return out;
+}
+
+}  // namespace trolley::products

@@ -1,0 +1,134 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include "processing/products/report.hpp"
+#include "processing/products/table.hpp"
+
+using namespace trolley::products;
+namespace fs = std::filesystem;
+
+namespace {
+fs::path temp_dir(const std::string& name) {
+  auto p = fs::temp_directory_path() / ("trolley-products-" + name + "-" + std::to_string(::getpid()));
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p;
+}
+}  // namespace
+
+TEST(Table, CsvRoundTripKeepsValuesAndWritesNanAsEmpty) {
+  Table t;
+  t.add("chainage_m", {0.0, 0.25, 0.5});
+  t.add("cant_mm", {1.5, std::nan(""), -2.123456789});
+  const auto dir = temp_dir("csv");
+  std::string err;
+  ASSERT_TRUE(t.write_csv((dir / "t.csv").string(), err)) << err;
+  std::ifstream f(dir / "t.csv");
+  std::string header, row1, row2;
+  std::getline(f, header);
+  std::getline(f, row1);
+  std::getline(f, row2);
+  EXPECT_EQ(header, "chainage_m,cant_mm");
+  EXPECT_EQ(row2, "0.25,");
+  auto back = read_csv((dir / "t.csv").string(), err);
+  ASSERT_TRUE(back) << err;
+  EXPECT_DOUBLE_EQ(back->col("cant_mm")[2], -2.123456789);
+  EXPECT_TRUE(std::isnan(back->col("cant_mm")[1]));
+}
+
+TEST(Table, UnequalColumnsAreRefused) {
+  Table t;
+  t.add("a", {1, 2});
+  t.add("b", {1});
+  std::string err;
+  EXPECT_FALSE(t.write_csv((temp_dir("bad") / "x.csv").string(), err));
+  EXPECT_NE(err.find("column b"), std::string::npos);
+}
+
+TEST(Resample, LinearFunctionIsReproducedPerPassInBothDirections) {
+  // Pass 1 forward on irregular chainage, pass 2 backward. y = 3 x + 1 is linear, so linear
+  // interpolation must reproduce it to rounding.
+  Table t;
+  std::vector<double> x, y, pass;
+  for (double s = 0.1; s < 10.0; s += 0.37) x.push_back(s), y.push_back(3 * s + 1), pass.push_back(1);
+  for (double s = 9.9; s > 2.0; s -= 0.29) x.push_back(s), y.push_back(3 * s + 1), pass.push_back(2);
+  t.add("chainage_m", x);
+  t.add("y", y);
+  t.add("pass", pass);
+  const Table r = resample(t, "chainage_m", 0.25, "pass");
+  ASSERT_GT(r.rows(), 60u);
+  size_t n1 = 0, n2 = 0;
+  for (size_t i = 0; i < r.rows(); ++i) {
+    const double s = r.col("chainage_m")[i];
+    EXPECT_NEAR(std::fmod(s + 1e-9, 0.25), 0.0, 1e-6) << s;
+    EXPECT_NEAR(r.col("y")[i], 3 * s + 1, 1e-9);
+    (r.col("pass")[i] == 1 ? n1 : n2)++;
+  }
+  // Forward data span 0.1 .. 0.1 + 26 * 0.37 = 9.72: grid points 0.25, 0.5, ..., 9.5 = 38.
+  EXPECT_EQ(n1, 38u);
+  EXPECT_GT(n2, 25u);
+  // The backward pass is written in its own (decreasing) order.
+  EXPECT_GT(r.col("chainage_m")[n1], r.col("chainage_m")[n1 + 1]);
+}
+
+TEST(Report, RendersInHeadlessChromiumWithoutScriptErrors) {
+  const std::string assets = report_assets_dir();
+  ASSERT_FALSE(assets.empty()) << "uPlot assets missing: the build runs npm ci (tools/install-deps.sh installs nodejs)";
+  ASSERT_TRUE(fs::exists("/usr/bin/chromium")) << "Debian chromium missing (tools/install-deps.sh installs it)";
+  Table t;
+  std::vector<double> s, E, N, H, cant, sc, tw, g, gr, pass;
+  for (int i = 0; i < 400; ++i) {
+    s.push_back(0.25 * i);
+    E.push_back(2600000 + 0.25 * i);
+    N.push_back(1200000 + 0.001 * i * i);
+    H.push_back(400 + 0.001 * i);
+    cant.push_back(std::sin(i * 0.05) * 50);
+    sc.push_back(0.2);
+    tw.push_back(0.1);
+    g.push_back(1435 + std::cos(i * 0.1));
+    gr.push_back(1.0);
+    pass.push_back(i < 200 ? 1 : 2);
+  }
+  for (auto [n, v] : std::initializer_list<std::pair<const char*, std::vector<double>*>>{
+           {"chainage_m", &s}, {"E_m", &E}, {"N_m", &N}, {"H_m", &H}, {"cant_mm", &cant},
+           {"sigma_cant_mm", &sc}, {"twist_mm_per_m", &tw}, {"gauge_mm", &g}, {"gradient_mrad", &gr},
+           {"pass", &pass}})
+    t.add(n, *v);
+  const auto dir = temp_dir("report");
+  std::string err;
+  ReportInput in{"test </script> run", &t, {{"epochs", 400}, {"software", "test"}}};
+  ASSERT_TRUE(write_report((dir / "report.html").string(), in, assets, err)) << err;
+
+  const std::string cmd =
+      "/usr/bin/chromium --headless --no-sandbox --disable-gpu --disable-quic --no-first-run "
+      "--disable-background-networking --disable-component-update --disable-sync "
+      "--user-data-dir=" + (dir / "profile").string() +
+      " --virtual-time-budget=5000 --dump-dom file://" + (dir / "report.html").string() +
+      " 2>/dev/null";
+  FILE* p = popen(cmd.c_str(), "r");
+  ASSERT_NE(p, nullptr);
+  std::string dom;
+  char buf[65536];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) dom.append(buf, n);
+  pclose(p);
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(dom, m, std::regex("<body[^>]*>"))) << dom.substr(0, 500);
+  const std::string body = m.str();
+  EXPECT_NE(body.find("data-status=\"ok\""), std::string::npos) << body;
+  EXPECT_NE(body.find("data-charts=\"6\""), std::string::npos) << body;
+  // uPlot draws into canvases; every chart must have produced one.
+  size_t canvases = 0;
+  for (size_t pos = 0; (pos = dom.find("<canvas", pos)) != std::string::npos; ++pos) ++canvases;
+  EXPECT_EQ(canvases, 6u);
+  // Missing assets are a clear error, not a page without charts.
+  EXPECT_FALSE(write_report((dir / "x.html").string(), in, (dir / "nowhere").string(), err));
+  EXPECT_NE(err.find("uPlot assets not found"), std::string::npos);
+}
