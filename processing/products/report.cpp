@@ -79,7 +79,7 @@ constexpr const char* kAppScript = R"JS(
   (function plan() {
     var series = [{}], data = [null];
     D.passes.forEach(function (p, i) {
-      series.push({ label: "pass " + p.pass, stroke: colours[i % colours.length],
+      series.push({ label: "pass " + p.pass_id, stroke: colours[i % colours.length],
                     paths: uPlot.paths.linear(), points: { show: false } });
       data.push([p.E_m, p.N_m]);
       points += p.E_m.length;
@@ -87,7 +87,7 @@ constexpr const char* kAppScript = R"JS(
     var el = document.getElementById("chart-plan");
     new uPlot({ title: "Plan (E, N of the track axis)", mode: 2, width: width(), height: 420,
                 scales: { x: { time: false }, y: {} },
-                axes: [{ label: "E [m]" }, { label: "N [m]" }],
+                axes: [{ label: "E [m]", space: 110 }, { label: "N [m]", size: 90 }],
                 series: series }, data, el);
     drawn++;
   })();
@@ -102,7 +102,7 @@ constexpr const char* kAppScript = R"JS(
       tables.push([p.chainage_m, v, hi, lo]);
       var col = colours[i % colours.length];
       var base = series.length;
-      series.push({ label: "pass " + p.pass, stroke: col, width: 1.5 });
+      series.push({ label: "pass " + p.pass_id, stroke: col, width: 1.5 });
       series.push({ label: "+1σ", stroke: col + "55", width: 0.5 });
       series.push({ label: "−1σ", stroke: col + "55", width: 0.5 });
       bands.push({ series: [base + 1, base + 2], fill: col + "22" });
@@ -114,7 +114,7 @@ constexpr const char* kAppScript = R"JS(
     new uPlot({ title: c.title + " [" + c.unit + "]", width: width(), height: 260,
                 cursor: { sync: { key: sync.key } },
                 scales: { x: { time: false } },
-                axes: [{ label: "chainage [m]" }, { label: c.unit }],
+                axes: [{ label: "chainage [m]" }, { label: c.unit, size: 70 }],
                 series: series, bands: bands }, data, el);
     drawn++;
   });
@@ -161,7 +161,7 @@ bool write_report(const std::string& path, const ReportInput& in, const std::str
   nlohmann::json passes = nlohmann::json::array();
   for (const auto& [pass, rows] : rows_by_pass) {
     nlohmann::json p;
-    p["pass"] = pass;
+    p["pass_id"] = pass;
     // uPlot wants ascending x within a series: backward passes are written in reverse.
     std::vector<size_t> ordered = rows;
     if (ordered.size() > 1 && t.col("chainage_m")[ordered.front()] > t.col("chainage_m")[ordered.back()])
