@@ -1,0 +1,3 @@
+trolley_test(test_daq_unit
+  SOURCES test_config.cpp test_journal.cpp test_control.cpp
+  DEPS trolley::daq)

@@ -1,0 +1,210 @@
+// Configuration parsing: defaults, every section, strict errors with file:line: key: reason.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "daq/core/config.hpp"
+
+using namespace trolley;
+using namespace trolley::daq;
+
+namespace {
+std::optional<Config> parse(const std::string& text, std::vector<std::string>& errors) {
+  return parse_config(text, "t.toml", errors);
+}
+bool has_error(const std::vector<std::string>& errors, const std::string& needle) {
+  for (const auto& e : errors)
+    if (e.find(needle) != std::string::npos) return true;
+  return false;
+}
+std::string joined(const std::vector<std::string>& errors) {
+  std::string s;
+  for (const auto& e : errors) s += e + "\n";
+  return s;
+}
+}  // namespace
+
+TEST(DaqConfig, EmptyFileGivesDocumentedDefaults) {
+  std::vector<std::string> errors;
+  auto c = parse("", errors);
+  ASSERT_TRUE(c) << joined(errors);
+  EXPECT_EQ(c->control.socket, "/run/trolleyd/control.sock");
+  EXPECT_EQ(c->logging.data_dir, "/var/lib/trolleyd");
+  EXPECT_EQ(c->logging.fdatasync_interval, Duration::from_ms(100));
+  EXPECT_EQ(c->logging.segment_max_bytes, 64u << 20);
+  EXPECT_EQ(c->timing.pps, "none");
+  EXPECT_TRUE(c->sensors.empty());
+}
+
+TEST(DaqConfig, FullSensorList) {
+  const std::string text = R"(
+[daemon]
+calibration = "/etc/trolley/calibration.toml"
+mlockall = false
+[control]
+socket = "/tmp/x.sock"
+group = ""
+[logging]
+data_dir = "/tmp/runs"
+ring_kib = 1024
+fdatasync_interval_ms = 50
+segment_max_mib = 8
+min_free_disk_mib = 10
+[timing]
+pps = "socket"
+pps_path = "/tmp/pps.sock"
+pair_window_min_ms = 10
+pair_window_max_ms = 800
+
+[[sensor]]
+name = "gps0"
+kind = "nmea-gps"
+device = "/tmp/gps0"
+baud = 38400
+rt_priority = 40
+cpu = 1
+
+[[sensor]]
+name = "adc"
+kind = "adc-modbus"
+host = "127.0.0.1"
+port = 1502
+rate_hz = 20
+
+[[sensor]]
+name = "odo"
+kind = "odometer-modbus"
+transport = "rtu"
+device = "/dev/ttyUSB1"
+baud = 19200
+parity = "even"
+unit_id = 3
+high_word_first = true
+)";
+  std::vector<std::string> errors;
+  auto c = parse(text, errors);
+  ASSERT_TRUE(c) << joined(errors);
+  EXPECT_FALSE(c->daemon.mlockall);
+  EXPECT_EQ(c->logging.ring_bytes, 1024u * 1024u);
+  EXPECT_EQ(c->logging.fdatasync_interval, Duration::from_ms(50));
+  EXPECT_EQ(c->logging.min_free_bytes, 10u << 20);
+  EXPECT_EQ(c->timing.pair_max, Duration::from_ms(800));
+  ASSERT_EQ(c->sensors.size(), 3u);
+  EXPECT_EQ(c->sensors[0].transport.kind, Transport::Kind::Serial);
+  EXPECT_EQ(c->sensors[0].transport.serial.baud, 38400);
+  EXPECT_EQ(c->sensors[0].rt_priority, 40);
+  EXPECT_EQ(c->sensors[0].line, 20);  // the [[sensor]] header line
+  EXPECT_EQ(c->sensors[1].transport.kind, Transport::Kind::ModbusTcp);
+  EXPECT_EQ(c->sensors[1].transport.tcp.port, 1502);
+  ASSERT_EQ(c->sensors[1].channels.size(), 8u);  // the default ADAM-6017 map
+  EXPECT_EQ(c->sensors[1].channels[7].address, 7);
+  EXPECT_EQ(c->sensors[2].transport.kind, Transport::Kind::ModbusRtu);
+  EXPECT_EQ(c->sensors[2].transport.serial.parity, 'E');
+  EXPECT_EQ(c->sensors[2].transport.unit_id, 3);
+  EXPECT_TRUE(c->sensors[2].high_word_first);
+  EXPECT_NE(c->sensors[0].details_json.find("\"baud\""), std::string::npos);
+}
+
+TEST(DaqConfig, UnknownKeyReportsFileLineAndKey) {
+  std::vector<std::string> errors;
+  auto c = parse("[logging]\n\ndata_dri = \"/x\"\n", errors);
+  EXPECT_FALSE(c);
+  ASSERT_EQ(errors.size(), 1u);
+  EXPECT_EQ(errors[0], "t.toml:3: logging.data_dri: unknown key");
+}
+
+TEST(DaqConfig, UnknownTopLevelSection) {
+  std::vector<std::string> errors;
+  EXPECT_FALSE(parse("[loggin]\nx=1\n", errors));
+  EXPECT_TRUE(has_error(errors, "t.toml:1: loggin: unknown key")) << joined(errors);
+}
+
+TEST(DaqConfig, BadValuesAllReported) {
+  const std::string text =
+      "[logging]\n"
+      "fdatasync_interval_ms = -5\n"       // 2: out of range
+      "segment_max_mib = \"big\"\n"        // 3: wrong type
+      "[timing]\n"
+      "pps = \"radio\"\n"                  // 5: unknown value
+      "[[sensor]]\n"
+      "name = \"../etc\"\n"                // 7: bad name
+      "kind = \"laser\"\n"                 // 8: unknown kind
+      "[[sensor]]\n"
+      "name = \"a\"\n"
+      "kind = \"adc-modbus\"\n"
+      "host = \"h\"\n"
+      "port = 70000\n"                     // 13: out of range
+      "rate_hz = 2\n";                     // 14: out of range (5..1000)
+  std::vector<std::string> errors;
+  EXPECT_FALSE(parse(text, errors));
+  EXPECT_TRUE(has_error(errors, "t.toml:2: logging.fdatasync_interval_ms: out of range")) << joined(errors);
+  EXPECT_TRUE(has_error(errors, "t.toml:3: logging.segment_max_mib: must be a number")) << joined(errors);
+  EXPECT_TRUE(has_error(errors, "t.toml:5: timing.pps: unknown value \"radio\"")) << joined(errors);
+  EXPECT_TRUE(has_error(errors, "t.toml:7: sensor[0].name: must match")) << joined(errors);
+  EXPECT_TRUE(has_error(errors, "t.toml:8: sensor[0].kind: unknown sensor kind \"laser\"")) << joined(errors);
+  EXPECT_TRUE(has_error(errors, "t.toml:13: sensor[1].port: out of range")) << joined(errors);
+  EXPECT_TRUE(has_error(errors, "t.toml:14: sensor[1].rate_hz: out of range")) << joined(errors);
+}
+
+TEST(DaqConfig, MissingRequiredKeysPointAtTheTable) {
+  std::vector<std::string> errors;
+  EXPECT_FALSE(parse("\n[[sensor]]\nkind = \"nmea-gps\"\n", errors));
+  EXPECT_TRUE(has_error(errors, "t.toml:2: sensor[0].name: missing (required)")) << joined(errors);
+  EXPECT_TRUE(has_error(errors, "t.toml:2: sensor[0].device: missing (required)")) << joined(errors);
+}
+
+TEST(DaqConfig, DuplicateSensorNamesAndChannels) {
+  const std::string text = R"([[sensor]]
+name = "g"
+kind = "nmea-gps"
+device = "/dev/ttyS0"
+[[sensor]]
+name = "g"
+kind = "adc-modbus"
+host = "h"
+port = 502
+channels = [ { name = "a" }, { name = "a", address = 1, bogus = 2 } ]
+)";
+  std::vector<std::string> errors;
+  EXPECT_FALSE(parse(text, errors));
+  EXPECT_TRUE(has_error(errors, "t.toml:6: sensor[1].name: duplicate sensor name")) << joined(errors);
+  EXPECT_TRUE(has_error(errors, "sensor[1].channels[1].name: duplicate channel name")) << joined(errors);
+  EXPECT_TRUE(has_error(errors, "t.toml:10: sensor[1].channels[1].bogus: unknown key")) << joined(errors);
+}
+
+TEST(DaqConfig, SyntaxErrorHasLine) {
+  std::vector<std::string> errors;
+  EXPECT_FALSE(parse("[daemon]\nmlockall = tru\n", errors));
+  ASSERT_EQ(errors.size(), 1u);
+  EXPECT_EQ(errors[0].rfind("t.toml:2: ", 0), 0u) << errors[0];
+}
+
+TEST(DaqConfig, MissingFile) {
+  std::vector<std::string> errors;
+  EXPECT_FALSE(load_config("/nonexistent/trolleyd.toml", errors));
+  ASSERT_EQ(errors.size(), 1u);
+  EXPECT_NE(errors[0].find("/nonexistent/trolleyd.toml: cannot read"), std::string::npos);
+}
+
+TEST(DaqConfig, ShippedExamplesAreValid) {
+  // The documented example and the simulator configuration must always parse.
+  for (const char* f : {"config/trolleyd.example.toml", "config/sim.toml"}) {
+    std::vector<std::string> errors;
+    auto c = load_config(f, errors);
+    EXPECT_TRUE(c) << f << "\n" << joined(errors);
+  }
+}
+
+TEST(DaqConfig, ValidName) {
+  EXPECT_TRUE(valid_name("run-2026.12.12_a"));
+  EXPECT_TRUE(valid_name(std::string(64, 'a')));
+  EXPECT_FALSE(valid_name(std::string(65, 'a')));
+  EXPECT_FALSE(valid_name(""));
+  EXPECT_FALSE(valid_name("."));
+  EXPECT_FALSE(valid_name(".."));
+  EXPECT_FALSE(valid_name(".hidden"));
+  EXPECT_FALSE(valid_name("a/b"));
+  EXPECT_FALSE(valid_name("a b"));
+  EXPECT_FALSE(valid_name("caf\xc3\xa9"));
+}
