@@ -1,1 +1,2 @@
 trolley_test(test_timing_utc SOURCES test_utc.cpp DEPS trolley::timing)
+trolley_test(test_timing_pps_sources SOURCES test_pps_sources.cpp DEPS trolley::timing)
