@@ -85,17 +85,22 @@ uint32_t crc32c(std::span<const std::byte> data, uint32_t crc) {
   return ~crc;
 }
 
-size_t encode_record(const RecordHeader& h, std::span<const std::byte> payload,
-                     std::span<std::byte> out) {
+void encode_header(const RecordHeader& h, uint32_t payload_len, std::span<std::byte, kHeaderSize> out) {
   std::byte* p = out.data();
   put_le<uint32_t>(p + 0, kSyncMarker);
   put_le<uint16_t>(p + 4, static_cast<uint16_t>(h.type));
   put_le<uint16_t>(p + 6, h.source);
   put_le<uint32_t>(p + 8, h.flags);
-  put_le<uint32_t>(p + 12, static_cast<uint32_t>(payload.size()));
+  put_le<uint32_t>(p + 12, payload_len);
   put_le<uint64_t>(p + 16, h.sequence);
   put_le<int64_t>(p + 24, h.host_time.ns());
   put_le<int64_t>(p + 32, h.gps_time_ns);
+}
+
+size_t encode_record(const RecordHeader& h, std::span<const std::byte> payload,
+                     std::span<std::byte> out) {
+  std::byte* p = out.data();
+  encode_header(h, static_cast<uint32_t>(payload.size()), std::span<std::byte, kHeaderSize>(p, kHeaderSize));
   if (!payload.empty()) std::memcpy(p + kHeaderSize, payload.data(), payload.size());
   const size_t body = kHeaderSize + payload.size();
   put_le<uint32_t>(p + body, crc32c({p, body}));

@@ -89,6 +89,11 @@ uint32_t crc32c(std::span<const std::byte> data, uint32_t crc = 0);
 size_t encode_record(const RecordHeader& header, std::span<const std::byte> payload,
                      std::span<std::byte> out);
 
+/// Writes only the 40-byte header (sync marker first) of a record whose payload has
+/// `payload_len` bytes; the record's CRC is then crc32c(payload, crc32c(header bytes)). For
+/// writers that send header, payload and CRC as separate pieces (writev) without copying.
+void encode_header(const RecordHeader& header, uint32_t payload_len, std::span<std::byte, kHeaderSize> out);
+
 enum class DecodeStatus { Ok, NeedMore, BadSync, BadLength, BadCrc };
 /// Decodes one record at the start of `in`. On Ok, `header`, `payload` (a view into `in`) and
 /// `consumed` are set. Never throws, never reads past `in`.
