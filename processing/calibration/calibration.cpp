@@ -1,109 +1,17 @@
 #include "processing/calibration/calibration.hpp"
+#include "processing/calibration/schema.hpp"
 
 #include <cmath>
 #include <fstream>
-#include <functional>
 #include <iomanip>
-#include <map>
-#include <set>
 #include <sstream>
-#include <toml++/toml.h>
 
 namespace trolley::calibration {
 namespace {
 
-// Walks a parsed document against a fixed schema: each known key path has a setter; anything
-// else is reported with its source line.
-class SchemaReader {
- public:
-  SchemaReader(std::string source) : source_(std::move(source)) {}
-
-  using Setter = std::function<bool(const toml::node&, std::string& why)>;
-  void key(const std::string& path, Setter s) { setters_[path] = std::move(s); }
-
-  bool run(const toml::table& root, std::string& error) { return walk(root, "", error); }
-
- private:
-  std::string where(const toml::node& n, const std::string& path) const {
-    return source_ + ":" + std::to_string(n.source().begin.line) + ": " + path + ": ";
-  }
-  bool walk(const toml::table& t, const std::string& prefix, std::string& error) {
-    for (const auto& [k, v] : t) {
-      const std::string path = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
-      if (auto it = setters_.find(path); it != setters_.end()) {
-        std::string why;
-        if (!it->second(v, why)) {
-          error = where(v, path) + why;
-          return false;
-        }
-        continue;
-      }
-      if (const auto* sub = v.as_table(); sub && is_table_prefix(path)) {
-        if (!walk(*sub, path, error)) return false;
-        continue;
-      }
-      error = where(v, path) + "unknown key";
-      return false;
-    }
-    return true;
-  }
-  bool is_table_prefix(const std::string& path) const {
-    const std::string p = path + ".";
-    auto it = setters_.lower_bound(p);
-    return it != setters_.end() && it->first.compare(0, p.size(), p) == 0;
-  }
-
-  std::string source_;
-  std::map<std::string, Setter> setters_;
-};
-
-SchemaReader::Setter number(double& out, double lo, double hi) {
-  return [&out, lo, hi](const toml::node& n, std::string& why) {
-    std::optional<double> v = n.value<double>();
-    if (!n.is_number() || !v) return why = "expected a number", false;
-    if (!std::isfinite(*v) || *v < lo || *v > hi) {
-      std::ostringstream s;
-      s << "value " << *v << " outside [" << lo << ", " << hi << "]";
-      return why = s.str(), false;
-    }
-    out = *v;
-    return true;
-  };
-}
-SchemaReader::Setter integer(int& out, int lo, int hi) {
-  return [&out, lo, hi](const toml::node& n, std::string& why) {
-    if (!n.is_integer()) return why = "expected an integer", false;
-    const int64_t v = *n.value<int64_t>();
-    if (v < lo || v > hi)
-      return why = "value " + std::to_string(v) + " outside [" + std::to_string(lo) + ", " +
-                   std::to_string(hi) + "]",
-             false;
-    out = static_cast<int>(v);
-    return true;
-  };
-}
-SchemaReader::Setter string(std::string& out) {
-  return [&out](const toml::node& n, std::string& why) {
-    if (!n.is_string()) return why = "expected a string", false;
-    out = *n.value<std::string>();
-    return true;
-  };
-}
-SchemaReader::Setter vec3(std::array<double, 3>& out) {
-  return [&out](const toml::node& n, std::string& why) {
-    const auto* a = n.as_array();
-    if (!a || a->size() != 3) return why = "expected an array of three numbers [x, y, z]", false;
-    for (size_t i = 0; i < 3; ++i) {
-      auto v = (*a)[i].value<double>();
-      if (!(*a)[i].is_number() || !v || !std::isfinite(*v) || std::abs(*v) > 10.0)
-        return why = "element " + std::to_string(i) + " must be a number within +-10 m", false;
-      out[i] = *v;
-    }
-    return true;
-  };
-}
-
 constexpr double kPi = 3.14159265358979323846;
+
+using namespace toml_schema;
 
 void schema(SchemaReader& r, Calibration& c) {
   r.key("calibration.trolley", string(c.trolley));
@@ -144,8 +52,8 @@ void schema(SchemaReader& r, Calibration& c) {
   r.key("odometer.counts_per_rev", integer(c.counts_per_rev, 1, 1 << 24));
   r.key("odometer.wheel_radius_left_m", number(c.wheel_radius_left_m, 0.005, 1.0));
   r.key("odometer.wheel_radius_right_m", number(c.wheel_radius_right_m, 0.005, 1.0));
-  r.key("boresight.antenna_body_m", vec3(c.antenna_body_m));
-  r.key("boresight.prism_body_m", vec3(c.prism_body_m));
+  r.key("boresight.antenna_body_m", vec3(c.antenna_body_m, 10.0));
+  r.key("boresight.prism_body_m", vec3(c.prism_body_m, 10.0));
   r.key("trolley.wheelbase_m", number(c.wheelbase_m, 0.2, 5.0));
   r.key("trolley.cant_base_mm", number(c.cant_base_mm, 500.0, 2500.0));
 }
@@ -154,17 +62,9 @@ void schema(SchemaReader& r, Calibration& c) {
 
 ParseResult parse(std::string_view text, std::string_view source_name) {
   ParseResult out;
-  toml::table doc;
-  try {
-    doc = toml::parse(text, source_name);
-  } catch (const toml::parse_error& e) {
-    out.error = std::string(source_name) + ":" + std::to_string(e.source().begin.line) +
-                ": (syntax): " + std::string(e.description());
-    return out;
-  }
-  SchemaReader reader{std::string(source_name)};
+  toml_schema::SchemaReader reader{std::string(source_name)};
   schema(reader, out.calibration);
-  if (!reader.run(doc, out.error)) return out;
+  if (!reader.parse_and_run(text, out.error)) return out;
   const auto& c = out.calibration;
   if (c.reference_channel == c.ground_channel) {
     out.error = std::string(source_name) + ":0: adc.ground_channel: equals reference_channel";
