@@ -1,0 +1,483 @@
+#include "tools/trolley-sim/model/scenario.hpp"
+
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <toml++/toml.h>
+
+#include "tools/trolley-sim/model/events.hpp"
+
+namespace trolley::sim {
+namespace {
+
+struct ParseError {
+  std::string message;
+};
+
+std::string where(const std::string& origin, const toml::source_region& r) {
+  return origin + ":" + std::to_string(r.begin.line) + ":" + std::to_string(r.begin.column);
+}
+
+// A table being read: every key must be consumed (unknown keys are errors).
+class Reader {
+ public:
+  Reader(const toml::table& t, std::string path, const std::string& origin)
+      : t_(t), path_(std::move(path)), origin_(origin) {}
+
+  [[noreturn]] void fail(const toml::node& n, const std::string& key, const std::string& why) const {
+    throw ParseError{where(origin_, n.source()) + ": " + full(key) + ": " + why};
+  }
+  std::string full(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
+
+  const toml::node* node(const std::string& key) {
+    used_.insert(key);
+    return t_.get(key);
+  }
+  void num(const std::string& key, double& out) {
+    if (const toml::node* n = node(key)) {
+      if (auto v = n->value<double>()) out = *v;  // accepts integers too
+      else fail(*n, key, "expected a number");
+      if (!std::isfinite(out)) fail(*n, key, "must be finite");
+    }
+  }
+  void positive(const std::string& key, double& out) {
+    num(key, out);
+    if (const toml::node* n = t_.get(key); n && !(out > 0)) fail(*n, key, "must be > 0");
+  }
+  void nonneg(const std::string& key, double& out) {
+    num(key, out);
+    if (const toml::node* n = t_.get(key); n && !(out >= 0)) fail(*n, key, "must be >= 0");
+  }
+  void probability(const std::string& key, double& out) {
+    num(key, out);
+    if (const toml::node* n = t_.get(key); n && !(out >= 0 && out <= 1)) fail(*n, key, "must be in [0, 1]");
+  }
+  template <class I>
+  void integer(const std::string& key, I& out, int64_t lo, int64_t hi) {
+    if (const toml::node* n = node(key)) {
+      auto v = n->value_exact<int64_t>();
+      if (!v) fail(*n, key, "expected an integer");
+      if (*v < lo || *v > hi) fail(*n, key, "out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+      out = static_cast<I>(*v);
+    }
+  }
+  void str(const std::string& key, std::string& out) {
+    if (const toml::node* n = node(key)) {
+      if (auto v = n->value_exact<std::string>()) out = *v;
+      else fail(*n, key, "expected a string");
+    }
+  }
+  void vec3(const std::string& key, std::array<double, 3>& out) {
+    if (const toml::node* n = node(key)) {
+      const toml::array* a = n->as_array();
+      if (!a || a->size() != 3) fail(*n, key, "expected an array of 3 numbers");
+      for (size_t i = 0; i < 3; ++i) {
+        auto v = (*a)[i].value<double>();
+        if (!v) fail((*a)[i], key, "expected a number");
+        out[i] = *v;
+      }
+    }
+  }
+  void strings(const std::string& key, std::vector<std::string>& out) {
+    if (const toml::node* n = node(key)) {
+      const toml::array* a = n->as_array();
+      if (!a) fail(*n, key, "expected an array of strings");
+      out.clear();
+      for (const toml::node& e : *a) {
+        auto v = e.value_exact<std::string>();
+        if (!v) fail(e, key, "expected a string");
+        out.push_back(*v);
+      }
+    }
+  }
+  template <class F>
+  void table(const std::string& key, F&& f) {
+    if (const toml::node* n = node(key)) {
+      const toml::table* t = n->as_table();
+      if (!t) fail(*n, key, "expected a table");
+      Reader r(*t, full(key), origin_);
+      f(r);
+      r.finish();
+    }
+  }
+  /// An array of tables ([[key]] or key = [{...}, ...]).
+  template <class F>
+  void tables(const std::string& key, F&& f) {
+    if (const toml::node* n = node(key)) {
+      const toml::array* a = n->as_array();
+      if (!a) fail(*n, key, "expected an array of tables");
+      size_t i = 0;
+      for (const toml::node& e : *a) {
+        const toml::table* t = e.as_table();
+        if (!t) fail(e, key, "expected a table");
+        Reader r(*t, full(key) + "[" + std::to_string(i) + "]", origin_);
+        f(r);
+        r.finish();
+        ++i;
+      }
+    }
+  }
+  /// A string key from a fixed set.
+  template <class E>
+  void choice(const std::string& key, E& out, std::initializer_list<std::pair<const char*, E>> opts) {
+    if (const toml::node* n = node(key)) {
+      auto v = n->value_exact<std::string>();
+      if (!v) fail(*n, key, "expected a string");
+      for (const auto& [name, val] : opts)
+        if (*v == name) {
+          out = val;
+          return;
+        }
+      std::string list;
+      for (const auto& o : opts) list += std::string(list.empty() ? "" : ", ") + o.first;
+      fail(*n, key, "unknown value \"" + *v + "\" (one of: " + list + ")");
+    }
+  }
+  void require(const std::string& key) {
+    if (!t_.get(key))
+      throw ParseError{where(origin_, t_.source()) + ": " + full(key) + ": missing required key"};
+  }
+  void finish() const {
+    for (const auto& [k, v] : t_) {
+      const std::string key(k.str());
+      if (!used_.count(key)) fail(v, key, "unknown key");
+    }
+  }
+  const toml::table& raw() const { return t_; }
+
+ private:
+  const toml::table& t_;
+  std::string path_;
+  const std::string& origin_;
+  std::set<std::string> used_;
+};
+
+void read_component(Reader& r, ErrorComponent& c) {
+  r.nonneg("random_walk_mm_per_sqrt_m", c.random_walk_mm_per_sqrt_m);
+  r.tables("sinusoids", [&](Reader& s) {
+    Sinusoid q;
+    s.num("amplitude_mm", q.amplitude_mm);
+    s.require("wavelength_m");
+    s.positive("wavelength_m", q.wavelength_m);
+    s.num("phase_rad", q.phase_rad);
+    c.sinusoids.push_back(q);
+  });
+}
+
+void read_window(Reader& w, Faults::Window& win, bool need_device) {
+  if (need_device) {
+    w.require("device");
+    w.choice("device", win.device, {{"gps", uint16_t{kDeviceGps}}, {"pps", uint16_t{kDevicePps}},
+                                    {"adc", uint16_t{kDeviceAdc}}, {"odometer", uint16_t{kDeviceOdometer}}});
+  }
+  w.require("t_s");
+  w.nonneg("t_s", win.t_s);
+  w.require("duration_s");
+  w.nonneg("duration_s", win.duration_s);
+}
+
+template <class S>
+void read_stretches(Reader& r, const std::string& key, std::vector<S>& out) {
+  r.tables(key, [&](Reader& w) {
+    S s;
+    w.require("t_s");
+    w.nonneg("t_s", s.t_s);
+    w.require("duration_s");
+    w.nonneg("duration_s", s.duration_s);
+    out.push_back(s);
+  });
+}
+
+// "YYYY-MM-DDTHH:MM:SS[Z]" as a TOML datetime -> GPS ns.
+int64_t days_from_civil(int64_t y, unsigned m, unsigned d) {
+  y -= m <= 2;
+  const int64_t era = (y >= 0 ? y : y - 399) / 400;
+  const unsigned yoe = static_cast<unsigned>(y - era * 400);
+  const unsigned doy = (153 * (m + (m > 2 ? -3 : 9)) + 2) / 5 + d - 1;
+  const unsigned doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
+  return era * 146097 + static_cast<int64_t>(doe) - 719468;
+}
+
+void read_root(Reader& r, Scenario& sc) {
+  r.str("name", sc.name);
+  r.integer("leap_seconds", sc.leap_seconds, 0, 100);
+  if (const toml::node* n = r.node("start_utc")) {
+    auto dt = n->value<toml::date_time>();
+    if (!dt) r.fail(*n, "start_utc", "expected a TOML date-time like 2026-06-01T08:00:00Z");
+    const int64_t days = days_from_civil(dt->date.year, dt->date.month, dt->date.day);
+    const int64_t unix_s = days * 86400 + dt->time.hour * 3600 + dt->time.minute * 60 + dt->time.second;
+    const int64_t offset_s = dt->offset ? dt->offset->minutes * 60 : 0;
+    const int64_t gps_s = unix_s - offset_s - 315964800LL + sc.leap_seconds;
+    sc.start_gps = GpsTime::from_ns(gps_s * 1000000000LL + dt->time.nanosecond);
+  }
+  r.positive("truth_rate_hz", sc.truth_rate_hz);
+  r.num("ambient_temperature_c", sc.ambient_temperature_c);
+  r.num("ambient_temperature_rate_c_per_h", sc.ambient_temperature_rate_c_per_h);
+
+  r.require("track");
+  r.table("track", [&](Reader& t) {
+    geometry::AlignmentSpec& a = sc.track;
+    t.num("start_chainage_m", a.start_chainage_m);
+    t.num("start_E_m", a.start_E_m);
+    t.num("start_N_m", a.start_N_m);
+    t.num("start_azimuth_rad", a.start_azimuth_rad);
+    t.num("start_H_m", a.start_H_m);
+    t.num("start_grade", a.start_grade);
+    t.positive("gauge_mm", a.gauge_mm);
+    t.positive("cant_base_mm", a.cant_base_mm);
+    t.choice("cant_rotation", a.cant_rotation,
+             {{"axis", geometry::CantRotation::Axis}, {"inner_rail", geometry::CantRotation::InnerRail}});
+    t.choice("reference_rail", a.reference_rail_left, {{"left", true}, {"right", false}});
+    t.require("elements");
+    t.tables("elements", [&](Reader& e) {
+      geometry::HElement el;
+      e.require("type");
+      e.choice("type", el.kind, {{"line", geometry::HElement::Line}, {"arc", geometry::HElement::Arc},
+                                 {"clothoid", geometry::HElement::Clothoid}});
+      e.require("length_m");
+      e.positive("length_m", el.length_m);
+      if (el.kind == geometry::HElement::Arc) e.require("radius_m");
+      e.num("radius_m", el.radius_m);
+      e.num("radius_start_m", el.radius_start_m);
+      e.num("radius_end_m", el.radius_end_m);
+      a.elements.push_back(el);
+    });
+    t.tables("grades", [&](Reader& g) {
+      geometry::GradeChange gc;
+      g.require("chainage_m");
+      g.num("chainage_m", gc.chainage_m);
+      g.num("grade", gc.grade);
+      g.nonneg("radius_m", gc.radius_m);
+      a.grades.push_back(gc);
+    });
+    t.tables("cant", [&](Reader& c) {
+      geometry::CantPoint p;
+      c.require("chainage_m");
+      c.num("chainage_m", p.chainage_m);
+      c.num("cant_mm", p.cant_mm);
+      a.cant.push_back(p);
+    });
+  });
+  sc.trolley.cant_base_mm = sc.track.cant_base_mm;
+
+  r.table("track_errors", [&](Reader& t) {
+    t.table("slew", [&](Reader& c) { read_component(c, sc.errors.slew); });
+    t.table("lift", [&](Reader& c) { read_component(c, sc.errors.lift); });
+    t.table("cant", [&](Reader& c) { read_component(c, sc.errors.cant); });
+    t.table("gauge", [&](Reader& c) { read_component(c, sc.errors.gauge); });
+    t.tables("welds", [&](Reader& w) {
+      WeldSeam s;
+      w.require("chainage_m");
+      w.num("chainage_m", s.chainage_m);
+      w.num("lift_mm", s.lift_mm);
+      w.num("gauge_spike_mm", s.gauge_spike_mm);
+      w.positive("length_m", s.length_m);
+      sc.errors.welds.push_back(s);
+    });
+    t.tables("twists", [&](Reader& w) {
+      TwistFault f;
+      w.require("chainage_m");
+      w.num("chainage_m", f.chainage_m);
+      w.positive("length_m", f.length_m);
+      w.num("cant_mm", f.cant_mm);
+      sc.errors.twists.push_back(f);
+    });
+  });
+
+  r.require("motion");
+  r.table("motion", [&](Reader& m) {
+    m.num("start_chainage_m", sc.motion.start_chainage_m);
+    m.positive("accel_m_s2", sc.motion.accel_m_s2);
+    m.nonneg("step_frequency_hz", sc.motion.step_frequency_hz);
+    m.nonneg("step_amplitude_m_s", sc.motion.step_amplitude_m_s);
+    m.require("segments");
+    m.tables("segments", [&](Reader& s) {
+      MotionSegment seg;
+      s.require("type");
+      s.choice("type", seg.kind, {{"stop", MotionSegment::Stop}, {"walk", MotionSegment::Walk}});
+      if (seg.kind == MotionSegment::Stop) {
+        s.require("duration_s");
+        s.nonneg("duration_s", seg.duration_s);
+      } else {
+        s.require("to_chainage_m");
+        s.num("to_chainage_m", seg.to_chainage_m);
+        s.positive("speed_m_s", seg.speed_m_s);
+      }
+      sc.motion.segments.push_back(seg);
+    });
+  });
+
+  r.table("trolley", [&](Reader& t) {
+    TrolleyGeometry& g = sc.trolley;
+    t.positive("wheelbase_m", g.wheelbase_m);
+    t.positive("wheel_radius_m", g.wheel_radius_m);
+    t.positive("lever_length_m", g.lever_length_m);
+    t.positive("gauge_base_m", g.gauge_base_m);
+    t.vec3("antenna_body_m", g.antenna_body_m);
+    t.vec3("prism_body_m", g.prism_body_m);
+    t.num("skew_mm", g.skew_mm);
+    t.positive("skew_wavelength_m", g.skew_wavelength_m);
+  });
+  r.table("inclinometer", [&](Reader& t) {
+    InclinometerModel& m = sc.inclinometer;
+    t.positive("natural_frequency_hz", m.natural_frequency_hz);
+    t.positive("damping", m.damping);
+    t.positive("response_time_s", m.response_time_s);
+    t.nonneg("noise_rad", m.noise_rad);
+    t.num("gain_error", m.gain_error);
+    t.num("zero_error_rad", m.zero_error_rad);
+    t.num("delta_rad", m.delta_rad);
+    t.positive("epsilon_rad", m.epsilon_rad);
+    t.num("box_temperature_c", m.box_temperature_c);
+    t.nonneg("warmup_s", m.warmup_s);
+  });
+  r.table("adc", [&](Reader& t) {
+    t.positive("rate_hz", sc.adc.rate_hz);
+    t.positive("reference_v", sc.adc.reference_v);
+    t.num("ground_v", sc.adc.ground_v);
+    t.nonneg("noise_v", sc.adc.noise_v);
+    t.probability("crosstalk", sc.adc.crosstalk);
+  });
+  r.table("gauge_lever", [&](Reader& t) {
+    t.nonneg("resolution_deg", sc.gauge_lever.resolution_deg);
+    t.num("dilatation_per_c", sc.gauge_lever.dilatation_per_c);
+    t.num("calibration_temperature_c", sc.gauge_lever.calibration_temperature_c);
+  });
+  r.table("odometer", [&](Reader& t) {
+    OdometerModel& o = sc.odometer;
+    t.positive("rate_hz", o.rate_hz);
+    t.integer("pulses_per_rev", o.pulses_per_rev, 1, 1000000);
+    t.num("radius_error_left", o.radius_error_left);
+    t.num("radius_error_right", o.radius_error_right);
+    t.nonneg("dirt_noise", o.dirt_noise);
+    t.tables("slips", [&](Reader& s) {
+      OdometerModel::Slip sl;
+      s.require("t_s");
+      s.nonneg("t_s", sl.t_s);
+      s.nonneg("duration_s", sl.duration_s);
+      s.probability("fraction", sl.fraction);
+      s.choice("wheel", sl.wheel, {{"left", 0}, {"right", 1}});
+      o.slips.push_back(sl);
+    });
+  });
+  r.table("gps", [&](Reader& t) {
+    GpsModel& g = sc.gps;
+    t.positive("rate_hz", g.rate_hz);
+    t.nonneg("sentence_delay_s", g.sentence_delay_s);
+    t.nonneg("sentence_delay_jitter_s", g.sentence_delay_jitter_s);
+    t.integer("baud", g.baud, 300, 4000000);
+    t.strings("sentences", g.sentences);
+    if (const toml::node* n = t.raw().get("sentences"))
+      for (const std::string& s : g.sentences)
+        if (s != "GGA" && s != "RMC" && s != "ZDA" && s != "GST" && s != "PJK")
+          t.fail(*n, "sentences", "unknown sentence \"" + s + "\" (GGA, RMC, ZDA, GST, PJK)");
+    t.nonneg("white_h_m", g.white_h_m);
+    t.nonneg("white_v_m", g.white_v_m);
+    t.nonneg("gm_h_m", g.gm_h_m);
+    t.nonneg("gm_v_m", g.gm_v_m);
+    t.positive("correlation_time_s", g.correlation_time_s);
+    t.nonneg("float_sigma_m", g.float_sigma_m);
+    t.nonneg("single_sigma_m", g.single_sigma_m);
+    t.positive("hdop", g.hdop);
+    t.positive("vdop", g.vdop);
+    t.integer("satellites", g.satellites, 0, 99);
+    t.num("geoid_separation_m", g.geoid_separation_m);
+    read_stretches(t, "float_stretches", g.float_stretches);
+    read_stretches(t, "single_stretches", g.single_stretches);
+    read_stretches(t, "outages", g.outages);
+    t.tables("jumps", [&](Reader& j) {
+      GpsModel::Jump jp;
+      j.require("t_s");
+      j.nonneg("t_s", jp.t_s);
+      j.nonneg("duration_s", jp.duration_s);
+      j.vec3("offset_m", jp.offset_m);
+      g.jumps.push_back(jp);
+    });
+  });
+  r.table("host_clock", [&](Reader& t) {
+    t.num("offset_s", sc.host_clock.offset_s);
+    t.num("drift_ppm", sc.host_clock.drift_ppm);
+    t.nonneg("jitter_ns", sc.host_clock.jitter_ns);
+  });
+  r.table("faults", [&](Reader& t) {
+    Faults& f = sc.faults;
+    t.nonneg("nmea_garbage_per_s", f.nmea_garbage_per_s);
+    t.probability("nmea_bad_checksum", f.nmea_bad_checksum);
+    t.probability("nmea_truncated", f.nmea_truncated);
+    t.tables("disappear", [&](Reader& w) { Faults::Window x; read_window(w, x, true); f.disappear.push_back(x); });
+    t.tables("modbus_timeouts", [&](Reader& w) {
+      Faults::Window x;
+      read_window(w, x, true);
+      f.modbus_timeouts.push_back(x);
+    });
+    t.tables("modbus_exceptions", [&](Reader& w) {
+      Faults::Window x;
+      read_window(w, x, true);
+      w.integer("code", x.code, 1, 255);
+      f.modbus_exceptions.push_back(x);
+    });
+    t.tables("pps_dropouts", [&](Reader& w) {
+      Faults::Window x;
+      read_window(w, x, false);
+      x.device = kDevicePps;
+      f.pps_dropouts.push_back(x);
+    });
+  });
+  r.table("projection", [&](Reader& t) {
+    t.num("lat0_deg", sc.projection.lat0_deg);
+    t.num("lon0_deg", sc.projection.lon0_deg);
+    t.positive("k0", sc.projection.k0);
+    t.num("false_easting_m", sc.projection.false_easting_m);
+    t.num("false_northing_m", sc.projection.false_northing_m);
+  });
+  r.table("calibration_error", [&](Reader& t) {
+    t.nonneg("gain_rel", sc.calibration_error.gain_rel);
+    t.nonneg("offset_rad", sc.calibration_error.offset_rad);
+    t.nonneg("radius_rel", sc.calibration_error.radius_rel);
+  });
+  r.table("devices", [&](Reader& t) {
+    t.str("gps_link", sc.devices.gps_link);
+    t.str("modbus_host", sc.devices.modbus_host);
+    t.integer("modbus_port", sc.devices.modbus_port, 1, 65535);
+    t.integer("modbus_unit", sc.devices.modbus_unit, 0, 247);
+    t.str("pps_socket", sc.devices.pps_socket);
+  });
+}
+
+}  // namespace
+
+std::optional<Scenario> parse_scenario(const std::string& text, const std::string& origin,
+                                       std::string& error) {
+  Scenario sc;
+  sc.source_path = origin;
+  sc.source_text = text;
+  // Default start: 2026-06-01T08:00:00Z.
+  sc.start_gps = GpsTime::from_ns((days_from_civil(2026, 6, 1) * 86400 + 8 * 3600 - 315964800LL + 18) *
+                                  1000000000LL);
+  try {
+    toml::table root = toml::parse(text, origin);
+    Reader r(root, "", origin);
+    read_root(r, sc);
+    r.finish();
+  } catch (const toml::parse_error& e) {
+    error = where(origin, e.source()) + ": " + std::string(e.description());
+    return std::nullopt;
+  } catch (const ParseError& e) {
+    error = e.message;
+    return std::nullopt;
+  }
+  return sc;
+}
+
+std::optional<Scenario> load_scenario(const std::string& path, std::string& error) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    error = path + ":0:0: (file): cannot open";
+    return std::nullopt;
+  }
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse_scenario(ss.str(), path, error);
+}
+
+}  // namespace trolley::sim

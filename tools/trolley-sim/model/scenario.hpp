@@ -1,0 +1,194 @@
+#pragma once
+// A simulation scenario: the designed track, its errors, the motion of the trolley, the sensor
+// models and their faults, the host clock, the grid projection and the device endpoints.
+// Parsed from TOML (config/scenarios/*.toml documents every key); unknown keys are errors and
+// every error reads `file:line:col: key: reason`.
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "processing/geometry/alignment.hpp"
+#include "timing/time.hpp"
+
+namespace trolley::sim {
+
+/// Track errors of one component (slew, lift, cant or gauge) on top of the design, as a
+/// function of chainage (so forward and backward runs see the same track).
+struct Sinusoid {
+  double amplitude_mm = 0;
+  double wavelength_m = 10;
+  double phase_rad = 0;
+};
+struct ErrorComponent {
+  std::vector<Sinusoid> sinusoids;
+  /// Random walk, mm per sqrt(m), low-passed to wavelengths >= 3 m (see track.hpp).
+  double random_walk_mm_per_sqrt_m = 0;
+};
+struct WeldSeam {
+  double chainage_m = 0;
+  double lift_mm = -0.5;      ///< dip of the rail top at the seam
+  double gauge_spike_mm = 0.8; ///< gauge-lever spike (the lever wheel hits the seam edge)
+  double length_m = 0.05;     ///< extent along the track
+};
+struct TwistFault {
+  double chainage_m = 0;
+  double length_m = 3;
+  double cant_mm = 6;         ///< cant change over `length_m` and back (a triangular bump)
+};
+struct TrackErrors {
+  ErrorComponent slew, lift, cant, gauge;
+  std::vector<WeldSeam> welds;
+  std::vector<TwistFault> twists;
+};
+
+/// One motion segment. Walk segments go to `to_chainage_m` (backwards when it is below the
+/// current chainage), accelerating/decelerating with `accel_m_s2` at each end.
+struct MotionSegment {
+  enum Kind { Stop, Walk } kind = Stop;
+  double duration_s = 0;          ///< Stop
+  double to_chainage_m = 0;       ///< Walk
+  double speed_m_s = 1.2;         ///< Walk: cruise speed
+};
+struct Motion {
+  double start_chainage_m = 0;
+  double accel_m_s2 = 0.2;             ///< start/stop acceleration (thesis 4.4.5: up to 0.2)
+  double step_frequency_hz = 1.0;      ///< operator's step oscillation (Figure 4-12)
+  double step_amplitude_m_s = 0.05;    ///< speed amplitude of the oscillation while walking
+  std::vector<MotionSegment> segments;
+};
+
+struct TrolleyGeometry {
+  double wheelbase_m = 1.5;
+  double wheel_radius_m = 0.0625;
+  double lever_length_m = 0.15;        ///< s in (4.44)/(4.46)
+  double gauge_base_m = 1.400;         ///< distance of the lever pivots... b of (4.51)
+  double cant_base_mm = 1500.0;
+  std::array<double, 3> antenna_body_m{0.0, 0.0, 1.2};
+  std::array<double, 3> prism_body_m{0.0, 0.0, 1.0};
+  double skew_mm = 3.0;                ///< amplitude of the trolley's lateral play in the gauge
+  double skew_wavelength_m = 25.0;
+};
+
+struct InclinometerModel {
+  double natural_frequency_hz = 20.0;  ///< f0 of the pendulum (4.33)
+  double damping = 0.7;                ///< D of (4.33)
+  double response_time_s = 0.3;        ///< total ramp delay T_R of (4.36), pendulum + filter
+  double noise_rad = 20e-6;            ///< white noise of each reading
+  double gain_error = 0.0;             ///< relative, e.g. 1e-3
+  double zero_error_rad = 0.0;
+  double delta_rad = 0.0005;           ///< collimation (4.5): pivot of the sensor axes
+  double epsilon_rad = 1.5707963267948966 - 0.0003;  ///< axis angle (4.5), nominal pi/2
+  double box_temperature_c = 40.0;     ///< heated box after warm-up
+  double warmup_s = 0.0;               ///< time constant of the box warming from ambient
+};
+struct AdcModel {
+  double rate_hz = 50.0;
+  double reference_v = 4.8;
+  double ground_v = 0.0;
+  double noise_v = 50e-6;
+  double crosstalk = 0.0;              ///< fraction of neighbouring channel leaking in
+};
+struct GaugeLeverModel {
+  double resolution_deg = 0.03;
+  double dilatation_per_c = 23e-6;
+  double calibration_temperature_c = 20.0;
+};
+struct OdometerModel {
+  double rate_hz = 20.0;
+  uint32_t pulses_per_rev = 2000;      ///< x4 quadrature = counts per revolution 8000
+  double radius_error_left = 2e-4;     ///< relative scale error of the effective radius
+  double radius_error_right = -1e-4;
+  double dirt_noise = 1e-4;            ///< relative random-walk of radius per sqrt(m)
+  struct Slip { double t_s = 0; double duration_s = 0.5; double fraction = 0.2; int wheel = 0; };
+  std::vector<Slip> slips;
+};
+struct GpsModel {
+  double rate_hz = 1.0;
+  double sentence_delay_s = 0.050;     ///< first byte after the pulse
+  double sentence_delay_jitter_s = 0.010;
+  uint32_t baud = 38400;
+  std::vector<std::string> sentences{"GGA", "RMC", "ZDA", "GST", "PJK"};
+  double white_h_m = 0.006, white_v_m = 0.015;
+  double gm_h_m = 0.003, gm_v_m = 0.008;
+  double correlation_time_s = 60.0;
+  double float_sigma_m = 0.15, single_sigma_m = 1.5;  ///< extra noise in float/single stretches
+  double hdop = 0.9, vdop = 1.4;
+  int satellites = 12;
+  struct Stretch { double t_s = 0; double duration_s = 10; };
+  struct Jump { double t_s = 0; double duration_s = 30; std::array<double, 3> offset_m{0.03, -0.02, 0.04}; };
+  std::vector<Stretch> float_stretches, single_stretches, outages;
+  std::vector<Jump> jumps;
+  double geoid_separation_m = 47.5;    ///< constant N (ellipsoidal = orthometric + N)
+};
+struct HostClock {
+  double offset_s = 0.0;               ///< host - gps at the start (apart from host_origin)
+  double drift_ppm = 25.0;
+  double jitter_ns = 2000.0;           ///< white jitter of each timestamp, 1 sigma
+};
+struct Faults {
+  double nmea_garbage_per_s = 0.0;     ///< probability per second of a garbage burst
+  double nmea_bad_checksum = 0.0;      ///< probability per sentence
+  double nmea_truncated = 0.0;         ///< probability per sentence
+  struct Window { uint16_t device = 0; double t_s = 0; double duration_s = 0; uint8_t code = 4; };
+  std::vector<Window> disappear;       ///< device vanishes and returns
+  std::vector<Window> modbus_timeouts; ///< device = adc or odometer
+  std::vector<Window> modbus_exceptions;
+  std::vector<Window> pps_dropouts;    ///< no PPS edges in the window
+};
+/// Transverse Mercator grid (GeographicLib), WGS84 ellipsoid.
+struct Projection {
+  double lat0_deg = 46.95;             ///< origin latitude (northing = false_northing there)
+  double lon0_deg = 7.44;              ///< central meridian
+  double k0 = 1.0;
+  double false_easting_m = 600000.0;
+  double false_northing_m = 200000.0;
+};
+struct CalibrationError {
+  double gain_rel = 0.0;               ///< relative gain errors of the printed calibration
+  double offset_rad = 0.0;             ///< offset errors of inclinometers/levers
+  double radius_rel = 0.0;
+};
+/// Endpoints `trolley-sim devices` serves (the SIM-DEVICES helper documents their use).
+struct DeviceEndpoints {
+  std::string gps_link = "/tmp/trolley-sim/gps";        ///< pty symlink
+  std::string modbus_host = "127.0.0.1";
+  uint16_t modbus_port = 1502;
+  uint8_t modbus_unit = 1;
+  std::string pps_socket = "/tmp/trolley-sim/pps.sock";
+};
+
+struct Scenario {
+  std::string name = "unnamed";
+  std::string source_path;             ///< file it was parsed from ("" if built in code)
+  std::string source_text;             ///< verbatim TOML (for the run's ConfigBlob)
+  GpsTime start_gps;                   ///< GPS time of the scenario start
+  int leap_seconds = 18;               ///< GPS - UTC
+  double truth_rate_hz = 100.0;
+  geometry::AlignmentSpec track;
+  TrackErrors errors;
+  Motion motion;
+  TrolleyGeometry trolley;
+  InclinometerModel inclinometer;
+  AdcModel adc;
+  GaugeLeverModel gauge_lever;
+  OdometerModel odometer;
+  GpsModel gps;
+  HostClock host_clock;
+  Faults faults;
+  Projection projection;
+  CalibrationError calibration_error;
+  DeviceEndpoints devices;
+  double ambient_temperature_c = 15.0;
+  double ambient_temperature_rate_c_per_h = 2.0;
+};
+
+/// Parses a scenario file. On failure returns nullopt and sets `error` to
+/// "file:line:col: key: reason".
+std::optional<Scenario> load_scenario(const std::string& path, std::string& error);
+/// Parses scenario text (`origin` names it in messages).
+std::optional<Scenario> parse_scenario(const std::string& text, const std::string& origin,
+                                       std::string& error);
+
+}  // namespace trolley::sim
