@@ -1,0 +1,716 @@
+// trolley::estimation — the 13-state absolute model (thesis 5.4.3): EKF forward and backward
+// filters, two-filter and RTS smoothers. See absolute_model.hpp for the equations and deviations.
+#include "processing/estimation/absolute_model.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace trolley::estimation {
+namespace {
+
+constexpr int N = kStateCount;
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Phi - I as a short list of (row, col, value): 13 entries for (5.58), up to 4 more for Phi^-1.
+struct Sparse {
+  int n = 0;
+  int r[32];
+  int c[32];
+  double v[32];
+  void add(int rr, int cc, double vv) {
+    r[n] = rr;
+    c[n] = cc;
+    v[n] = vv;
+    ++n;
+  }
+};
+
+// Gamma (5.78) columns, sparse: per column the rows and values, and the column's variance.
+struct SparseGamma {
+  int n[7] = {};
+  int r[7][6];
+  double v[7][6];
+  double q[7] = {};
+  void add(int col, int row, double val) {
+    r[col][n[col]] = row;
+    v[col][n[col]] = val;
+    ++n[col];
+  }
+};
+
+struct Linearisation {
+  StateVector fx;  // f(x)
+  Sparse M;        // Phi - I
+  SparseGamma G;
+};
+
+void linearise(const StateVector& x, double dt, const AbsoluteModelParams& p, Linearisation& L) {
+  const double v = x(kSpeed), tau = x(kAzimuth), kap = x(kCurvature), np = x(kCantRate), al = x(kGradient);
+  const double st = std::sin(tau), ct = std::cos(tau), sa = std::sin(al), ca = std::cos(al);
+  const double dt2 = dt * dt, dt3 = dt2 * dt;
+  StateVector& f = L.fx;
+  f = x;
+  f(kEasting) += v * st * dt + 0.5 * v * v * kap * ct * dt2;   // (5.45)
+  f(kNorthing) += v * ct * dt - 0.5 * v * v * kap * st * dt2;  // (5.46)
+  f(kChainage) += v * dt;                                      // (5.47)
+  f(kAzimuth) += kap * v * dt;                                 // (5.49)
+  f(kCantAngle) += np * v * dt;                                // (5.51)
+  f(kHeight) += v * sa * dt;                                   // (5.55)
+  Sparse& M = L.M;  // (5.58)-(5.64)
+  M.n = 0;
+  M.add(kEasting, kSpeed, st * dt + v * kap * ct * dt2);
+  M.add(kEasting, kAzimuth, v * ct * dt - 0.5 * v * v * kap * st * dt2);
+  M.add(kEasting, kCurvature, 0.5 * v * v * ct * dt2);
+  M.add(kNorthing, kSpeed, ct * dt - v * kap * st * dt2);
+  M.add(kNorthing, kAzimuth, -v * st * dt - 0.5 * v * v * kap * ct * dt2);
+  M.add(kNorthing, kCurvature, -0.5 * v * v * st * dt2);
+  M.add(kChainage, kSpeed, dt);
+  M.add(kAzimuth, kSpeed, kap * dt);
+  M.add(kAzimuth, kCurvature, v * dt);
+  M.add(kCantAngle, kSpeed, np * dt);
+  M.add(kCantAngle, kCantRate, v * dt);
+  M.add(kHeight, kSpeed, sa * dt);
+  M.add(kHeight, kGradient, v * ca * dt);
+  // Gamma (re-derived (5.78), see header) and Q (5.76) scaled to the reference interval.
+  SparseGamma& G = L.G;
+  for (int c = 0; c < 7; ++c) G.n[c] = 0;
+  const double adt = std::fabs(dt);
+  const double scale = p.reference_interval_s > 0.0 && adt > 0.0 ? p.reference_interval_s / adt : 1.0;
+  const ProcessNoise& q = p.process;
+  const double vdt = v * dt;
+  G.add(0, kEasting, 0.5 * st * dt2);
+  G.add(0, kNorthing, 0.5 * ct * dt2);
+  G.add(0, kChainage, 0.5 * dt2);
+  G.add(0, kSpeed, dt);
+  G.add(0, kAzimuth, 0.5 * kap * dt2);
+  G.add(0, kHeight, 0.5 * sa * dt2);
+  G.q[0] = q.tangential_accel_m_s2 * q.tangential_accel_m_s2 * scale;
+  G.add(1, kEasting, ct * v * v * v * dt3 / 6.0);
+  G.add(1, kNorthing, -st * v * v * v * dt3 / 6.0);
+  G.add(1, kAzimuth, 0.5 * v * v * dt2);
+  G.add(1, kCurvature, vdt);
+  G.q[1] = q.curvature_rate_per_m2 * q.curvature_rate_per_m2 * scale;
+  G.add(2, kCantAngle, 0.5 * v * v * dt2);
+  G.add(2, kCantRate, vdt);
+  G.q[2] = q.cant_second_derivative_rad_m2 * q.cant_second_derivative_rad_m2 * scale;
+  G.add(3, kOdometerScale, vdt);
+  G.q[3] = p.fix_odometer_scale ? 0.0 : q.odometer_scale_rate_per_m * q.odometer_scale_rate_per_m * scale;
+  G.add(4, kGauge, vdt);
+  G.q[4] = q.gauge_rate_m_per_m * q.gauge_rate_m_per_m * scale;
+  G.add(5, kHeight, 0.5 * v * v * ca * dt2);
+  G.add(5, kGradient, vdt);
+  G.q[5] = q.vertical_curvature_per_m * q.vertical_curvature_per_m * scale;
+  G.add(6, kGradientOffset, vdt);
+  G.q[6] = p.fix_gradient_offset ? 0.0 : q.gradient_offset_rate_rad_m * q.gradient_offset_rate_rad_m * scale;
+}
+
+// P := (I + M) P (I + M)^T, exploiting the sparsity of M.
+void congruence(StateMatrix& P, const Sparse& M) {
+  StateMatrix A = P;
+  for (int e = 0; e < M.n; ++e) A.row(M.r[e]) += M.v[e] * P.row(M.c[e]);
+  P = A;
+  for (int e = 0; e < M.n; ++e) P.col(M.r[e]) += M.v[e] * A.col(M.c[e]);
+}
+
+void add_process_noise(StateMatrix& P, const SparseGamma& G) {
+  for (int c = 0; c < 7; ++c) {
+    if (G.q[c] == 0.0) continue;
+    for (int a = 0; a < G.n[c]; ++a)
+      for (int b = 0; b < G.n[c]; ++b) P(G.r[c][a], G.r[c][b]) += G.q[c] * G.v[c][a] * G.v[c][b];
+  }
+}
+
+void symmetrise(StateMatrix& P) { P = 0.5 * (P + P.transpose()).eval(); }  // (5.30)-(5.31)
+
+// (I + M)^-1 - I = -M + M^2 (M is nilpotent with M^3 = 0 for (5.58)).
+Sparse inverse_of(const Sparse& M) {
+  Sparse R;
+  for (int e = 0; e < M.n; ++e) R.add(M.r[e], M.c[e], -M.v[e]);
+  for (int a = 0; a < M.n; ++a)
+    for (int b = 0; b < M.n; ++b)
+      if (M.c[a] == M.r[b] && R.n < 32) R.add(M.r[a], M.c[b], M.v[a] * M.v[b]);
+  return R;
+}
+
+StateVector apply(const Sparse& M, const StateVector& d) {  // (I + M) d
+  StateVector out = d;
+  for (int e = 0; e < M.n; ++e) out(M.r[e]) += M.v[e] * d(M.c[e]);
+  return out;
+}
+
+double wrap_pi(double a) {
+  a = std::fmod(a + kPi, 2.0 * kPi);
+  if (a < 0) a += 2.0 * kPi;
+  return a - kPi;
+}
+
+// ---- measurement updates ---------------------------------------------------------------------
+
+// Joseph form (5.29) for one scalar observation with sparse row h: P = (I-Kh^T) P (I-Kh^T)^T + K r K^T.
+void joseph_scalar(StateVector& x, StateMatrix& P, const int* idx, const double* h, int nh, double innov, double r,
+                   double s) {
+  StateVector u = StateVector::Zero();
+  for (int j = 0; j < nh; ++j) u.noalias() += h[j] * P.col(idx[j]);
+  const StateVector K = u / s;
+  x.noalias() += K * innov;
+  const StateMatrix A = P - K * u.transpose();  // (I - K h^T) P, with h^T P = u^T
+  StateVector w = StateVector::Zero();
+  for (int j = 0; j < nh; ++j) w.noalias() += h[j] * A.col(idx[j]);  // A h
+  P = A - w * K.transpose() + r * (K * K.transpose());
+  symmetrise(P);
+}
+
+struct GateState {
+  int consecutive[6] = {};
+};
+
+enum class Verdict { Use, Reject, Force };
+
+Verdict gate(const Gating& g, GateState& gs, int group, double d2, int dof) {
+  if (!std::isfinite(d2)) return Verdict::Reject;
+  if (!g.enabled) return Verdict::Use;
+  const double thr = dof == 1 ? g.chi2_1dof : dof == 2 ? g.chi2_2dof : g.chi2_3dof;
+  if (d2 <= thr) {
+    gs.consecutive[group] = 0;
+    return Verdict::Use;
+  }
+  if (g.reset_after > 0 && ++gs.consecutive[group] > g.reset_after) {
+    gs.consecutive[group] = 0;
+    return Verdict::Force;
+  }
+  return Verdict::Reject;
+}
+
+int bit_index(uint8_t bit) {
+  int i = 0;
+  while (bit > 1) { bit = static_cast<uint8_t>(bit >> 1); ++i; }
+  return i;
+}
+
+struct UpdateContext {
+  const AbsoluteModelParams* p;
+  FilterStats* stats;
+  GateState gate;
+  double l0 = 0.0;
+};
+
+void count(UpdateContext& c, uint8_t bit, Verdict v, uint8_t& used, uint8_t& rejected) {
+  const int i = bit_index(bit);
+  if (v == Verdict::Reject) {
+    ++c.stats->rejected[i];
+    rejected = static_cast<uint8_t>(rejected | bit);
+  } else {
+    ++c.stats->used[i];
+    if (v == Verdict::Force) ++c.stats->forced[i];
+    used = static_cast<uint8_t>(used | bit);
+  }
+}
+
+// One scalar group: innovation, gate, Joseph update.
+void scalar_group(UpdateContext& c, StateVector& x, StateMatrix& P, uint8_t bit, const int* idx, const double* h, int nh,
+                  double innov, double sigma, uint8_t& used, uint8_t& rejected) {
+  if (!std::isfinite(innov) || !(sigma > 0.0) || !std::isfinite(sigma)) return;
+  const double r = sigma * sigma;
+  double hph = 0.0;
+  for (int a = 0; a < nh; ++a)
+    for (int b = 0; b < nh; ++b) hph += h[a] * P(idx[a], idx[b]) * h[b];
+  const double s = hph + r;
+  const Verdict v = gate(c.p->gating, c.gate, bit_index(bit), innov * innov / s, 1);
+  count(c, bit, v, used, rejected);
+  if (v != Verdict::Reject) joseph_scalar(x, P, idx, h, nh, innov, r, s);
+}
+
+void update_epoch(UpdateContext& c, const EpochObservations& o, StateVector& x, StateMatrix& P, const StateVector* ref,
+                  uint8_t& used, uint8_t& rejected) {
+  const AbsoluteModelParams& p = *c.p;
+  used = rejected = 0;
+  // Position block (5.65), (5.66), (5.70) with the covariance (5.74).
+  const bool has_pos = (o.mask & kObsPosition) != 0, has_h = (o.mask & kObsHeight) != 0;
+  if (has_pos || has_h) {
+    int idx[3];
+    double z[3];
+    int m = 0;
+    if (has_pos) {
+      idx[m] = kEasting, z[m++] = o.E_m;
+      idx[m] = kNorthing, z[m++] = o.N_m;
+    }
+    if (has_h) idx[m] = kHeight, z[m++] = o.H_m;
+    Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+    double var[3] = {o.var_E_m2, o.var_N_m2, o.var_H_m2};
+    int vi[3];
+    m = 0;
+    if (has_pos) vi[m++] = 0, vi[m++] = 1;
+    if (has_h) vi[m++] = 2;
+    const double cov[3][3] = {{o.var_E_m2, o.cov_EN_m2, o.cov_EH_m2},
+                              {o.cov_EN_m2, o.var_N_m2, o.cov_NH_m2},
+                              {o.cov_EH_m2, o.cov_NH_m2, o.var_H_m2}};
+    bool ok = true;
+    for (int a = 0; a < m; ++a) {
+      ok = ok && var[vi[a]] > 0.0 && std::isfinite(var[vi[a]]) && std::isfinite(z[a]);
+      for (int b = 0; b < m; ++b) R(a, b) = cov[vi[a]][vi[b]];
+    }
+    const auto Rm = R.topLeftCorner(m, m);
+    Eigen::LLT<Eigen::Matrix3d> llt_r;
+    Eigen::Matrix3d Rfull = Eigen::Matrix3d::Identity();
+    Rfull.topLeftCorner(m, m) = Rm;
+    llt_r.compute(Rfull);
+    ok = ok && llt_r.info() == Eigen::Success;
+    if (ok) {
+      Eigen::Vector3d nu = Eigen::Vector3d::Zero();
+      for (int a = 0; a < m; ++a) nu(a) = z[a] - x(idx[a]);
+      Eigen::Matrix3d S = Eigen::Matrix3d::Identity();
+      for (int a = 0; a < m; ++a)
+        for (int b = 0; b < m; ++b) S(a, b) = P(idx[a], idx[b]) + Rm(a, b);
+      const Eigen::LLT<Eigen::Matrix3d> llt_s(S);
+      const double d2 = llt_s.info() == Eigen::Success ? nu.dot(llt_s.solve(nu)) : kInf;
+      const uint8_t bit = has_pos ? kObsPosition : kObsHeight;
+      const Verdict v = gate(p.gating, c.gate, bit_index(bit), d2, m);
+      count(c, bit, v, used, rejected);
+      if (has_pos && has_h) {  // the height rides with the position group; count it too
+        const int hi = bit_index(kObsHeight);
+        if (v == Verdict::Reject) ++c.stats->rejected[hi], rejected |= kObsHeight;
+        else ++c.stats->used[hi], used |= kObsHeight;
+      }
+      if (v != Verdict::Reject) {
+        // Decorrelate with L^-1 (R = L L^T): rows of L^-1 H, unit variance, processed in turn.
+        const Eigen::Matrix3d L = llt_r.matrixL();
+        const Eigen::Matrix3d Li = L.triangularView<Eigen::Lower>().solve(Eigen::Matrix3d::Identity());
+        for (int a = 0; a < m; ++a) {
+          Eigen::Vector3d nu_cur = Eigen::Vector3d::Zero();
+          for (int b = 0; b < m; ++b) nu_cur(b) = z[b] - x(idx[b]);
+          double innov = 0.0, h[3];
+          for (int b = 0; b <= a; ++b) {
+            h[b] = Li(a, b);
+            innov += Li(a, b) * nu_cur(b);
+          }
+          double hph = 0.0;
+          for (int i = 0; i <= a; ++i)
+            for (int j = 0; j <= a; ++j) hph += h[i] * P(idx[i], idx[j]) * h[j];
+          joseph_scalar(x, P, idx, h, a + 1, innov, 1.0, hph + 1.0);
+        }
+      }
+    }
+  }
+  // Odometer (5.67): l_odo = l0 + mu (l - l0), linearised at the estimate or the reference.
+  if (o.mask & kObsOdometer) {
+    const StateVector& lp = ref ? *ref : x;
+    const int idx[2] = {kChainage, kOdometerScale};
+    const double h[2] = {lp(kOdometerScale), lp(kChainage) - c.l0};
+    double pred = c.l0 + lp(kOdometerScale) * (lp(kChainage) - c.l0);
+    if (ref) pred += h[0] * (x(kChainage) - lp(kChainage)) + h[1] * (x(kOdometerScale) - lp(kOdometerScale));
+    const double sg = o.sigma_odometer_m > 0 ? o.sigma_odometer_m : p.noise.odometer_m;
+    scalar_group(c, x, P, kObsOdometer, idx, h, 2, o.odometer_m - pred, sg, used, rejected);
+  }
+  if (o.mask & kObsCant) {  // (5.68)
+    const int idx[1] = {kCantAngle};
+    const double h[1] = {1.0};
+    const double sg = o.sigma_beta_rad > 0 ? o.sigma_beta_rad : p.noise.beta_rad;
+    scalar_group(c, x, P, kObsCant, idx, h, 1, o.beta_rad - x(kCantAngle), sg, used, rejected);
+  }
+  if (o.mask & kObsGauge) {  // (5.69)
+    const int idx[1] = {kGauge};
+    const double h[1] = {1.0};
+    const double sg = o.sigma_gauge_m > 0 ? o.sigma_gauge_m : p.noise.gauge_m;
+    scalar_group(c, x, P, kObsGauge, idx, h, 1, o.gauge_m - x(kGauge), sg, used, rejected);
+  }
+  if (o.mask & kObsGradient) {  // (5.71)
+    const int idx[2] = {kGradient, kGradientOffset};
+    const double h[2] = {1.0, -1.0};
+    const double sg = o.sigma_alpha_rad > 0 ? o.sigma_alpha_rad : p.noise.gradient_rad;
+    scalar_group(c, x, P, kObsGradient, idx, h, 2, o.alpha_rad - (x(kGradient) - x(kGradientOffset)), sg, used,
+                 rejected);
+  }
+}
+
+// ---- propagation -----------------------------------------------------------------------------
+
+// Forward step k-1 -> k over dt > 0. With a reference (at k-1) the prediction is linear about it.
+void predict_forward(StateVector& x, StateMatrix& P, double dt, const AbsoluteModelParams& p, const StateVector* ref,
+                     Linearisation& L) {
+  if (ref) {
+    linearise(*ref, dt, p, L);
+    x = L.fx + apply(L.M, x - *ref);  // f(ref) + Phi (x - ref)
+  } else {
+    linearise(x, dt, p, L);
+    x = L.fx;
+  }
+  congruence(P, L.M);
+  add_process_noise(P, L.G);
+  symmetrise(P);  // (5.30)
+}
+
+// Backward step k+1 -> k (dt = t_{k+1} - t_k > 0): x_k = f^-1(x_{k+1}) (5.36), covariance with
+// Phi := Phi^-1, Gamma := -Phi^-1 Gamma (5.34)-(5.35). ref = reference state at k.
+void predict_backward(StateVector& x, StateMatrix& P, double dt, const AbsoluteModelParams& p, const StateVector* ref,
+                      Linearisation& L) {
+  if (ref) {
+    linearise(*ref, dt, p, L);
+    const Sparse Mi = inverse_of(L.M);
+    x = *ref + apply(Mi, x - L.fx);
+  } else {
+    // Newton on f(y) = x, starting from the first-order backward step.
+    const StateVector target = x;
+    linearise(target, dt, p, L);
+    StateVector y = target - (L.fx - target);
+    for (int it = 0; it < 3; ++it) {
+      linearise(y, dt, p, L);
+      const Sparse Mi = inverse_of(L.M);
+      y -= apply(Mi, L.fx - target);
+    }
+    linearise(y, dt, p, L);
+    x = y;
+  }
+  add_process_noise(P, L.G);
+  congruence(P, inverse_of(L.M));
+  symmetrise(P);
+}
+
+// Sets the rows / columns of held states to zero.
+void hold(StateMatrix& P, const AbsoluteModelParams& p) {
+  for (int i : {static_cast<int>(kOdometerScale), static_cast<int>(kGradientOffset)}) {
+    const bool fixed = i == kOdometerScale ? p.fix_odometer_scale : p.fix_gradient_offset;
+    if (!fixed) continue;
+    P.row(i).setZero();
+    P.col(i).setZero();
+  }
+}
+
+StateMatrix prior(const StateSigma& s, const AbsoluteModelParams& p) {
+  StateMatrix P = s.cwiseProduct(s).asDiagonal();
+  hold(P, p);
+  return P;
+}
+
+// The masked sum used by the smoothers: held states get a unit diagonal so the factorisation exists.
+void unmask(StateMatrix& A, const AbsoluteModelParams& p) {
+  if (p.fix_odometer_scale) A(kOdometerScale, kOdometerScale) = 1.0;
+  if (p.fix_gradient_offset) A(kGradientOffset, kGradientOffset) = 1.0;
+}
+
+StateVector sigma_of(const StateMatrix& P) { return P.diagonal().cwiseMax(0.0).cwiseSqrt(); }
+
+void pack(const StateMatrix& P, double* out) {
+  int k = 0;
+  for (int j = 0; j < N; ++j)
+    for (int i = 0; i <= j; ++i) out[k++] = P(i, j);
+}
+void unpack(const double* in, StateMatrix& P) {
+  int k = 0;
+  for (int j = 0; j < N; ++j)
+    for (int i = 0; i <= j; ++i) P(i, j) = P(j, i) = in[k++];
+}
+constexpr int kPacked = N * (N + 1) / 2;
+
+bool check_epochs(std::span<const EpochObservations> e, SmootherResult& r) {
+  if (e.empty()) {
+    r.error = "no epochs";
+    return false;
+  }
+  for (std::size_t k = 1; k < e.size(); ++k)
+    if (e[k].t < e[k - 1].t) {
+      r.error = "epoch times decrease at index " + std::to_string(k);
+      return false;
+    }
+  return true;
+}
+
+double odometer_origin(std::span<const EpochObservations> e) {
+  for (const auto& o : e)
+    if ((o.mask & kObsOdometer) && std::isfinite(o.odometer_m)) return o.odometer_m;
+  return 0.0;
+}
+
+void allocate(Estimates& est, std::size_t n) {
+  est.x.resize(N, static_cast<Eigen::Index>(n));
+  est.sigma.resize(N, static_cast<Eigen::Index>(n));
+}
+
+void compute_gaps(std::span<const EpochObservations> e, SmootherResult& r) {
+  const std::size_t n = e.size();
+  r.position_gap_s = Eigen::VectorXd::Constant(static_cast<Eigen::Index>(n), kInf);
+  auto used = [&](std::size_t k) {
+    return ((r.forward_used[k] | (r.backward_used.empty() ? 0 : r.backward_used[k])) & kObsPosition) != 0;
+  };
+  double last = -kInf;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double t = e[k].t.seconds();
+    if (used(k)) last = t;
+    r.position_gap_s(static_cast<Eigen::Index>(k)) = t - last;
+  }
+  double next = kInf;
+  for (std::size_t k = n; k-- > 0;) {
+    const double t = e[k].t.seconds();
+    if (used(k)) next = t;
+    auto& g = r.position_gap_s(static_cast<Eigen::Index>(k));
+    g = std::min(g, next - t);
+  }
+}
+
+struct Runner {
+  std::span<const EpochObservations> e;
+  const AbsoluteModelParams& p;
+  const SmootherOptions& opt;
+  double l0;
+  const StateVector* ref(std::size_t k) const { return opt.reference.size() == e.size() ? &opt.reference[k] : nullptr; }
+};
+
+// The backward filter; stores its a-posteriori estimates and, when pred_packed is given, its
+// predictions (state and packed covariance) at every epoch.
+void run_backward(const Runner& R, SmootherResult& res, std::vector<StateVector>* pred_x, std::vector<double>* pred_P) {
+  const std::size_t n = R.e.size();
+  UpdateContext ctx{&R.p, &res.backward_stats, {}, R.l0};
+  StateVector x = R.opt.initial_backward.size() == 1 ? R.opt.initial_backward[0]
+                                                     : initial_state_from_data(R.e, R.p, true);
+  if (R.p.fix_odometer_scale) x(kOdometerScale) = R.p.odometer_scale;
+  if (R.p.fix_gradient_offset) x(kGradientOffset) = R.p.gradient_offset_rad;
+  StateMatrix P = prior(R.p.diffuse_sigma, R.p);
+  Linearisation L;
+  res.backward_used.assign(n, 0);
+  res.backward_rejected.assign(n, 0);
+  for (std::size_t k = n; k-- > 0;) {
+    if (k + 1 < n) {
+      const double dt = (R.e[k + 1].t - R.e[k].t).seconds();
+      if (dt > 0.0) predict_backward(x, P, dt, R.p, R.ref(k), L);
+      hold(P, R.p);
+    }
+    if (pred_x) {
+      (*pred_x)[k] = x;
+      pack(P, pred_P->data() + k * kPacked);
+    }
+    update_epoch(ctx, R.e[k], x, P, R.ref(k), res.backward_used[k], res.backward_rejected[k]);
+    hold(P, R.p);
+    res.backward.x.col(static_cast<Eigen::Index>(k)) = x;
+    res.backward.sigma.col(static_cast<Eigen::Index>(k)) = sigma_of(P);
+  }
+  res.backward_stats.epochs = n;
+}
+
+}  // namespace
+
+// ---- public ----------------------------------------------------------------------------------
+
+const char* state_name(int i) {
+  static const char* const names[N] = {"E_m",     "N_m",          "chainage_m", "speed_m_s", "azimuth_rad",
+                                       "curvature_per_m", "cant_angle_rad", "cant_rate_rad_per_m",
+                                       "odometer_scale", "gauge_m", "H_m", "gradient_rad", "gradient_offset_rad"};
+  return i >= 0 && i < N ? names[i] : "?";
+}
+
+std::size_t FilterStats::total_rejected() const {
+  std::size_t s = 0;
+  for (std::size_t r : rejected) s += r;
+  return s;
+}
+
+StateSigma default_initial_sigma() {
+  StateSigma s;
+  s << 1.0, 1.0, 0.01, 0.5, 0.1, 0.01, 0.01, 0.001, 1e-3, 0.01, 1.0, 0.01, 0.005;
+  return s;
+}
+
+StateSigma default_diffuse_sigma() { return 100.0 * default_initial_sigma(); }
+
+StateVector propagate(const StateVector& x, double dt_s) {
+  Linearisation L;
+  linearise(x, dt_s, AbsoluteModelParams{}, L);
+  return L.fx;
+}
+
+StateVector initial_state_from_data(std::span<const EpochObservations> e, const AbsoluteModelParams& p, bool from_end) {
+  StateVector x = StateVector::Zero();
+  x(kOdometerScale) = p.odometer_scale;
+  x(kGradientOffset) = p.gradient_offset_rad;
+  const std::size_t n = e.size();
+  if (n == 0) return x;
+  auto at = [&](std::size_t i) -> const EpochObservations& { return from_end ? e[n - 1 - i] : e[i]; };
+  const double t0 = at(0).t.seconds();
+  const double l0 = odometer_origin(e);
+  // Speed from the odometer: first reading and the first one >= 1 m away.
+  double v = 0.0;
+  std::size_t io = n;
+  for (std::size_t i = 0; i < n; ++i)
+    if (at(i).mask & kObsOdometer) { io = i; break; }
+  if (io < n) {
+    for (std::size_t j = io + 1; j < n; ++j) {
+      if (!(at(j).mask & kObsOdometer)) continue;
+      const double dl = std::fabs(at(j).odometer_m - at(io).odometer_m);
+      const double dts = std::fabs(at(j).t.seconds() - at(io).t.seconds());
+      if (dl >= 1.0 && dts > 0) { v = dl / dts / p.odometer_scale; break; }
+    }
+    x(kChainage) = l0 + (at(io).odometer_m - l0) / p.odometer_scale;
+  }
+  // Position, height, azimuth.
+  std::size_t ip = n;
+  for (std::size_t i = 0; i < n; ++i)
+    if (at(i).mask & kObsPosition) { ip = i; break; }
+  double tau = 0.0;
+  if (ip < n) {
+    for (std::size_t j = ip + 1; j < n; ++j) {
+      if (!(at(j).mask & kObsPosition)) continue;
+      double dE = at(j).E_m - at(ip).E_m, dN = at(j).N_m - at(ip).N_m;
+      if (std::hypot(dE, dN) < 2.0) continue;
+      if (from_end) dE = -dE, dN = -dN;
+      tau = std::atan2(dE, dN);
+      if (v == 0.0) v = std::hypot(dE, dN) / std::fabs(at(j).t.seconds() - at(ip).t.seconds());
+      break;
+    }
+    // Back to the first (last) epoch along the azimuth.
+    const double back = (at(ip).t.seconds() - t0) * v * (from_end ? -1.0 : 1.0);
+    x(kEasting) = at(ip).E_m - back * std::sin(tau);
+    x(kNorthing) = at(ip).N_m - back * std::cos(tau);
+  }
+  x(kSpeed) = v;
+  x(kAzimuth) = tau;
+  for (std::size_t i = 0; i < n; ++i)
+    if (at(i).mask & kObsHeight) { x(kHeight) = at(i).H_m; break; }
+  for (std::size_t i = 0; i < n; ++i)
+    if (at(i).mask & kObsCant) { x(kCantAngle) = at(i).beta_rad; break; }
+  for (std::size_t i = 0; i < n; ++i)
+    if (at(i).mask & kObsGauge) { x(kGauge) = at(i).gauge_m; break; }
+  for (std::size_t i = 0; i < n; ++i)
+    if (at(i).mask & kObsGradient) { x(kGradient) = at(i).alpha_rad + x(kGradientOffset); break; }
+  return x;
+}
+
+SmootherResult forward_filter(std::span<const EpochObservations> e, const AbsoluteModelParams& p,
+                              const SmootherOptions& opt) {
+  SmootherResult res;
+  if (!check_epochs(e, res)) return res;
+  const std::size_t n = e.size();
+  const Runner R{e, p, opt, odometer_origin(e)};
+  allocate(res.forward, n);
+  res.forward_used.assign(n, 0);
+  res.forward_rejected.assign(n, 0);
+  UpdateContext ctx{&p, &res.forward_stats, {}, R.l0};
+  StateVector x = opt.initial_forward.size() == 1 ? opt.initial_forward[0] : initial_state_from_data(e, p, false);
+  if (p.fix_odometer_scale) x(kOdometerScale) = p.odometer_scale;
+  if (p.fix_gradient_offset) x(kGradientOffset) = p.gradient_offset_rad;
+  StateMatrix P = prior(p.initial_sigma, p);
+  Linearisation L;
+  for (std::size_t k = 0; k < n; ++k) {
+    if (k > 0) {
+      const double dt = (e[k].t - e[k - 1].t).seconds();
+      if (dt > 0.0) predict_forward(x, P, dt, p, R.ref(k - 1), L);
+      hold(P, p);
+    }
+    update_epoch(ctx, e[k], x, P, R.ref(k), res.forward_used[k], res.forward_rejected[k]);
+    hold(P, p);
+    res.forward.x.col(static_cast<Eigen::Index>(k)) = x;
+    res.forward.sigma.col(static_cast<Eigen::Index>(k)) = sigma_of(P);
+  }
+  res.forward_stats.epochs = n;
+  res.ok = true;
+  return res;
+}
+
+SmootherResult smooth(std::span<const EpochObservations> e, const AbsoluteModelParams& p, const SmootherOptions& opt) {
+  SmootherResult res;
+  if (!check_epochs(e, res)) return res;
+  const std::size_t n = e.size();
+  const Runner R{e, p, opt, odometer_origin(e)};
+  allocate(res.forward, n);
+  allocate(res.backward, n);
+  allocate(res.smoothed, n);
+  if (opt.store_covariance) res.smoothed_covariance.resize(n);
+
+  // 1. Backward filter, keeping its predictions for the two-filter combination.
+  std::vector<StateVector> bx(n);
+  std::vector<double> bP(n * kPacked);
+  run_backward(R, res, &bx, &bP);
+
+  // 2. Forward filter, combined on the fly with the backward prediction of each epoch.
+  const bool rts = opt.kind == SmootherKind::Rts;
+  std::vector<StateVector> fx_post, fx_pred;
+  std::vector<StateMatrix> fP_post, fP_pred;
+  std::vector<Sparse> phi;
+  if (rts) {
+    fx_post.resize(n), fx_pred.resize(n), fP_post.resize(n), fP_pred.resize(n), phi.resize(n);
+  }
+  res.forward_used.assign(n, 0);
+  res.forward_rejected.assign(n, 0);
+  UpdateContext ctx{&p, &res.forward_stats, {}, R.l0};
+  StateVector x = opt.initial_forward.size() == 1 ? opt.initial_forward[0] : initial_state_from_data(e, p, false);
+  if (p.fix_odometer_scale) x(kOdometerScale) = p.odometer_scale;
+  if (p.fix_gradient_offset) x(kGradientOffset) = p.gradient_offset_rad;
+  StateMatrix P = prior(p.initial_sigma, p);
+  Linearisation L;
+  StateMatrix Pb, A, Ps;
+  for (std::size_t k = 0; k < n; ++k) {
+    if (k > 0) {
+      const double dt = (e[k].t - e[k - 1].t).seconds();
+      if (dt > 0.0) {
+        predict_forward(x, P, dt, p, R.ref(k - 1), L);
+        if (rts) phi[k - 1] = L.M;
+      } else if (rts) {
+        phi[k - 1].n = 0;
+      }
+      hold(P, p);
+    }
+    if (rts) fx_pred[k] = x, fP_pred[k] = P;
+    update_epoch(ctx, e[k], x, P, R.ref(k), res.forward_used[k], res.forward_rejected[k]);
+    hold(P, p);
+    const auto kk = static_cast<Eigen::Index>(k);
+    res.forward.x.col(kk) = x;
+    res.forward.sigma.col(kk) = sigma_of(P);
+    if (rts) {
+      fx_post[k] = x, fP_post[k] = P;
+      continue;
+    }
+    // Two-filter combination (5.41)-(5.42) with the backward prediction at k.
+    unpack(bP.data() + k * kPacked, Pb);
+    A = P + Pb;
+    unmask(A, p);
+    const Eigen::LLT<StateMatrix> llt(A);
+    StateVector d = bx[k] - x;
+    d(kAzimuth) = wrap_pi(d(kAzimuth));
+    if (p.fix_odometer_scale) d(kOdometerScale) = 0.0;
+    if (p.fix_gradient_offset) d(kGradientOffset) = 0.0;
+    res.smoothed.x.col(kk) = x + P * llt.solve(d);
+    // P_s = P_f - W^T W with W = L^-1 P_f.
+    StateMatrix W = llt.matrixL().solve(P);
+    res.smoothed.sigma.col(kk) = (P.diagonal() - W.colwise().squaredNorm().transpose()).cwiseMax(0.0).cwiseSqrt();
+    if (opt.store_covariance) {
+      Ps = P - W.transpose() * W;
+      symmetrise(Ps);
+      res.smoothed_covariance[k] = Ps;
+    }
+  }
+  res.forward_stats.epochs = n;
+
+  if (rts) {
+    // Rauch-Tung-Striebel: G = P_k Phi^T (P_{k+1}^-)^-1.
+    StateVector xs = fx_post[n - 1];
+    StateMatrix Pss = fP_post[n - 1];
+    res.smoothed.x.col(static_cast<Eigen::Index>(n - 1)) = xs;
+    res.smoothed.sigma.col(static_cast<Eigen::Index>(n - 1)) = sigma_of(Pss);
+    if (opt.store_covariance) res.smoothed_covariance[n - 1] = Pss;
+    for (std::size_t k = n - 1; k-- > 0;) {
+      StateMatrix Pp = fP_pred[k + 1];
+      unmask(Pp, p);
+      const Eigen::LLT<StateMatrix> llt(Pp);
+      // Phi P_k (Phi = I + M), then G^T = Pp^-1 Phi P_k.
+      StateMatrix PhiP = fP_post[k];
+      for (int q = 0; q < phi[k].n; ++q) PhiP.row(phi[k].r[q]) += phi[k].v[q] * fP_post[k].row(phi[k].c[q]);
+      const StateMatrix G = llt.solve(PhiP).transpose();
+      StateVector d = xs - fx_pred[k + 1];
+      d(kAzimuth) = wrap_pi(d(kAzimuth));
+      xs = fx_post[k] + G * d;
+      Pss = fP_post[k] + G * (Pss - fP_pred[k + 1]) * G.transpose();
+      symmetrise(Pss);
+      hold(Pss, p);
+      res.smoothed.x.col(static_cast<Eigen::Index>(k)) = xs;
+      res.smoothed.sigma.col(static_cast<Eigen::Index>(k)) = sigma_of(Pss);
+      if (opt.store_covariance) res.smoothed_covariance[k] = Pss;
+    }
+  }
+  compute_gaps(e, res);
+  res.ok = true;
+  return res;
+}
+
+}  // namespace trolley::estimation

@@ -1,0 +1,236 @@
+#pragma once
+// The absolute model: a 13-state extended Kalman filter of the trolley's motion on the track, with
+// forward filter, backward filter and smoothers; thesis 5.4.1-5.4.3, equations (5.23)-(5.78).
+//
+// State (5.43), units SI, frames as in processing/models/reduction.hpp:
+//   0 E (Y)   easting of the track centre line, m        7 n'  change of beta per chainage, rad/m
+//   1 N (X)   northing of the track centre line, m       8 mu  odometer scale, 1
+//   2 l       chainage (true path length), m             9 s   track gauge, m
+//   3 v       tangential speed along tau, m/s           10 H   height of the centre line, m
+//   4 tau     azimuth of motion (north, clockwise), rad 11 alpha gradient, rad (uphill positive)
+//   5 kappa   curvature, 1/m (positive = right turn)    12 alpha0 gradient sensor zero offset, rad
+//   6 beta    transversal inclination, rad (positive right-down; cant = base * sin beta)
+// State transition (5.44)-(5.57) (a circle with uniform speed in plan, a straight inclined line in
+// elevation), its Jacobian (5.58)-(5.64), observations (5.65)-(5.71):
+//   E, N, H of the centre line (GPS after (5.19)); l_odo = l_0 + mu (l - l_0); beta; s;
+//   alpha_incl = alpha - alpha0.
+// Process noise (5.75)-(5.78): w = (a_t, dkappa, o, nu, zeta, kappa_v, eta) through Gamma. The
+// printed Gamma (5.78) is garbled in the source text (14 x 8); the one used here is re-derived from
+// the same higher-order expansion (2.16): columns
+//   a_t:     E,N += 1/2 dt^2 (sin tau, cos tau), l += 1/2 dt^2, v += dt, tau += 1/2 kappa dt^2,
+//            H += 1/2 sin(alpha) dt^2
+//   dkappa:  E,N += 1/6 v^3 dt^3 (cos tau, -sin tau), tau += 1/2 v^2 dt^2, kappa += v dt
+//   o:       beta += 1/2 v^2 dt^2, n' += v dt
+//   nu:      mu += v dt;  zeta: s += v dt;  eta: alpha0 += v dt
+//   kappa_v: H += 1/2 v^2 cos(alpha) dt^2, alpha += v dt
+// Q is per epoch as in the thesis, scaled by reference_interval_s / dt when reference_interval_s >
+// 0 (default 1 s, the thesis's 1 Hz GPS rate): the tuning of Table 6-3 then gives the same
+// variance growth per second at any epoch rate (0 = exactly the thesis's per-epoch Q).
+//
+// Updates: the measurement update is the Joseph form (5.29), evaluated factor by factor, followed by
+// the symmetrisation (5.30)-(5.31). Observations are processed one scalar at a time; the position
+// block with its full 3 x 3 covariance (5.74) is decorrelated by the Cholesky factor of R first
+// (exactly equivalent to the joint update). Innovation gating: the squared Mahalanobis distance
+// nu^T S^-1 nu of each observation group (the position block jointly) against a chi-square
+// threshold; rejections are counted; after `reset_after` consecutive rejections of one group the
+// next one is accepted (counted as forced) so that a filter cannot lock itself out after a jump.
+//
+// Backward filter (5.32)-(5.40): the same model run backwards in time with Phi := Phi^-1 and
+// Gamma := -Phi^-1 Gamma (5.34)-(5.35); the backward state propagation inverts the forward one
+// (5.36) by Newton iteration on f (Phi is unit triangular up to ordering, Phi^-1 = I - M + M^2),
+// rather than with the linear extrapolation (5.40). It starts from a diffuse prior (`diffuse`) so
+// that the prior is not counted twice. Two-filter smoother (5.41)-(5.42): the thesis combines the
+// two a-posteriori estimates, which counts the observation of epoch k twice; here the forward
+// a-posteriori estimate is combined with the backward PREDICTION at k (all data after k), which is
+// the exact fixed-interval smoother for a linear model, evaluated in the equivalent form
+//   x = x_f + P_f (P_f + P_b)^-1 (x_b - x_f),  P = P_f - P_f (P_f + P_b)^-1 P_f.
+// RTS smoother (Rauch-Tung-Striebel) on the same model, for comparison: both agree to rounding for
+// a linear model (use `reference` below to make the model exactly linear).
+//
+// Linearisation: by default the EKF relinearises at its current estimate. With a `reference`
+// trajectory (one state per epoch, e.g. a previous smoothed solution) every Jacobian and every
+// nonlinear prediction is evaluated at the reference, i.e. a linearised Kalman filter: exactly
+// linear, so forward, backward and smoothers are mutually consistent; a second pass linearised
+// about the first smoothed solution also removes most of the EKF's linearisation error.
+//
+// Holding parameters (5.4.3): `fix_odometer_scale` / `fix_gradient_offset` keep mu / alpha0 at the
+// given values with zero variance (rows and columns of P stay zero; their sigma reads 0).
+//
+// Performance: fixed-size 13 x 13 matrices, the sparsity of Phi and Gamma exploited, no allocation
+// per epoch (outputs are allocated once up front).
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "timing/time.hpp"
+
+namespace trolley::estimation {
+
+inline constexpr int kStateCount = 13;
+using StateVector = Eigen::Matrix<double, kStateCount, 1>;
+using StateMatrix = Eigen::Matrix<double, kStateCount, kStateCount>;
+/// One column per epoch, one row per state: row(kGauge) is the gauge column over time.
+using StateColumns = Eigen::Matrix<double, kStateCount, Eigen::Dynamic>;
+
+/// Indices into the state vector (5.43).
+enum State : int {
+  kEasting = 0,         ///< Y, m
+  kNorthing = 1,        ///< X, m
+  kChainage = 2,        ///< l, m
+  kSpeed = 3,           ///< v, m/s
+  kAzimuth = 4,         ///< tau, rad
+  kCurvature = 5,       ///< kappa, 1/m
+  kCantAngle = 6,       ///< beta, rad
+  kCantRate = 7,        ///< n' = d beta / dl, rad/m (twist per metre = base * n')
+  kOdometerScale = 8,   ///< mu, 1
+  kGauge = 9,           ///< s, m
+  kHeight = 10,         ///< H, m
+  kGradient = 11,       ///< alpha, rad
+  kGradientOffset = 12, ///< alpha0, rad
+};
+
+/// Short column names of the states, in order (for products and diagnostics).
+[[nodiscard]] const char* state_name(int index);
+
+/// Observation groups of one epoch (bit mask).
+enum ObservationBits : uint8_t {
+  kObsPosition = 1 << 0,   ///< E, N of the centre line (covariance var_E, var_N, cov_EN)
+  kObsHeight = 1 << 1,     ///< H of the centre line (var_H; cov_EH, cov_NH when with position)
+  kObsOdometer = 1 << 2,   ///< odometer path l_odo (5.67)
+  kObsCant = 1 << 3,       ///< beta from the cross inclinometer (5.68)
+  kObsGauge = 1 << 4,      ///< track gauge (5.69)
+  kObsGradient = 1 << 5,   ///< alpha reading of the long inclinometer (5.71)
+};
+
+/// Everything observed at one filter epoch (synchronised, reduced, corrected). Fields whose bit
+/// is not set in `mask` are ignored. A sigma of 0 means the default of MeasurementNoise.
+struct EpochObservations {
+  GpsTime t;
+  uint8_t mask = 0;
+  double E_m = 0, N_m = 0, H_m = 0;
+  double var_E_m2 = 0, var_N_m2 = 0, var_H_m2 = 0;     ///< from models::gps_sigma (squared)
+  double cov_EN_m2 = 0, cov_EH_m2 = 0, cov_NH_m2 = 0;  ///< (5.74) off-diagonals
+  double odometer_m = 0;
+  double beta_rad = 0;
+  double gauge_m = 0;
+  double alpha_rad = 0;
+  double sigma_odometer_m = 0, sigma_beta_rad = 0, sigma_gauge_m = 0, sigma_alpha_rad = 0;
+};
+
+/// Table 6-2 (non-GPS rows). GPS sigmas come with each epoch (models::gps_sigma).
+struct MeasurementNoise {
+  double odometer_m = 0.010;
+  double beta_rad = 1.0e-3;
+  double gauge_m = 0.5e-3;
+  double gradient_rad = 5.0e-3;
+};
+
+/// Table 6-3: standard deviations of the disturbance vector w (5.75) per reference interval.
+struct ProcessNoise {
+  double tangential_accel_m_s2 = 0.01;       ///< a_t
+  double curvature_rate_per_m2 = 0.001;      ///< dkappa (5.77), modified normal jerk
+  double cant_second_derivative_rad_m2 = 1e-4;  ///< o
+  double odometer_scale_rate_per_m = 0.001;  ///< nu
+  double gauge_rate_m_per_m = 0.001;         ///< zeta
+  double vertical_curvature_per_m = 0.001;   ///< kappa_v
+  double gradient_offset_rate_rad_m = 1e-4;  ///< eta
+};
+
+/// Innovation gating. Thresholds are chi-square quantiles at p = 0.999 for 1, 2, 3 degrees of
+/// freedom: a correct observation is rejected once in 1000.
+struct Gating {
+  bool enabled = true;
+  double chi2_1dof = 10.828;
+  double chi2_2dof = 13.816;
+  double chi2_3dof = 16.266;
+  int reset_after = 10;  ///< consecutive rejections of a group before one is forced in (0 = never)
+};
+
+/// Standard deviations of a prior, per state.
+using StateSigma = StateVector;
+
+/// Default a-priori sigma of the forward filter's first state (set from the first observations):
+/// E,N,H 1 m, l 0.01 m, v 0.5 m/s, tau 0.1 rad, kappa 0.01 1/m, beta 0.01 rad, n' 0.001 rad/m,
+/// mu 1e-3, s 0.01 m, alpha 0.01 rad, alpha0 0.005 rad.
+[[nodiscard]] StateSigma default_initial_sigma();
+/// Default diffuse prior of the backward filter: 100 x the initial sigma (its information is then
+/// < 1e-4 of one observation's and does not bias the smoother).
+[[nodiscard]] StateSigma default_diffuse_sigma();
+
+struct AbsoluteModelParams {
+  MeasurementNoise noise;
+  ProcessNoise process;
+  Gating gating;
+  double reference_interval_s = 1.0;  ///< Q scaling interval, see above (0 = per epoch)
+  bool fix_odometer_scale = false;    ///< hold mu (5.4.3)
+  double odometer_scale = 1.0;        ///< its value when held, and the initial value otherwise
+  bool fix_gradient_offset = false;   ///< hold alpha0 (5.4.3)
+  double gradient_offset_rad = 0.0;   ///< its value when held, and the initial value otherwise
+  StateSigma initial_sigma = default_initial_sigma();
+  StateSigma diffuse_sigma = default_diffuse_sigma();
+};
+
+enum class SmootherKind { TwoFilter, Rts };
+
+struct SmootherOptions {
+  SmootherKind kind = SmootherKind::TwoFilter;
+  /// Linearise about this trajectory (one state per epoch) instead of the running estimate.
+  std::span<const StateVector> reference = {};
+  /// Initial state of the forward filter (and linearisation point of the backward filter's start);
+  /// empty = initial_state_from_data.
+  std::span<const StateVector> initial_forward = {};
+  std::span<const StateVector> initial_backward = {};
+  bool store_covariance = false;  ///< also keep the full smoothed covariance per epoch
+};
+
+/// Estimates of one filter over all epochs.
+struct Estimates {
+  StateColumns x;      ///< state per epoch
+  StateColumns sigma;  ///< sqrt of the covariance diagonal per epoch
+};
+
+/// Counts per observation group (index = bit position of ObservationBits).
+struct FilterStats {
+  std::size_t epochs = 0;
+  std::size_t used[6] = {};
+  std::size_t rejected[6] = {};  ///< gated out
+  std::size_t forced[6] = {};    ///< accepted by the reset rule despite the gate
+  [[nodiscard]] std::size_t total_rejected() const;
+};
+
+struct SmootherResult {
+  bool ok = false;
+  std::string error;                 ///< why not ok (unsorted epochs, no data, ...)
+  Estimates forward, backward, smoothed;
+  FilterStats forward_stats, backward_stats;
+  std::vector<uint8_t> forward_used, forward_rejected;    ///< ObservationBits per epoch
+  std::vector<uint8_t> backward_used, backward_rejected;
+  /// Seconds to the nearest epoch whose position was accepted by the forward or backward filter
+  /// (0 at an epoch with an accepted fix): > 0 marks GPS outages and float stretches bridged by
+  /// the odometer and the inclinations. Infinity when no fix was accepted at all.
+  Eigen::VectorXd position_gap_s;
+  std::vector<StateMatrix> smoothed_covariance;  ///< when store_covariance
+};
+
+/// A starting state from the first (from_end = false) or last observations: position and height
+/// of the first fix, azimuth from the first fix at least 2 m away, speed from the odometer, the
+/// first cant, gauge and gradient readings, mu and alpha0 from params, kappa = n' = 0.
+[[nodiscard]] StateVector initial_state_from_data(std::span<const EpochObservations> epochs,
+                                                  const AbsoluteModelParams& params, bool from_end = false);
+
+/// Forward filter only (5.29)-(5.31), (5.44)-(5.78).
+[[nodiscard]] SmootherResult forward_filter(std::span<const EpochObservations> epochs, const AbsoluteModelParams& params,
+                                            const SmootherOptions& options = {});
+
+/// Forward filter, backward filter and smoother. Epochs must have non-decreasing times.
+[[nodiscard]] SmootherResult smooth(std::span<const EpochObservations> epochs, const AbsoluteModelParams& params,
+                                    const SmootherOptions& options = {});
+
+/// The state transition f (5.45)-(5.57) over dt seconds (negative dt runs the model backwards to
+/// first order), for tests and for callers that need to propagate a state.
+[[nodiscard]] StateVector propagate(const StateVector& x, double dt_s);
+
+}  // namespace trolley::estimation
