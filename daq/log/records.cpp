@@ -79,10 +79,52 @@ std::string_view device_state_name(DeviceState s) {
   return "unknown";
 }
 
+namespace {
+uint32_t crc32c_table(const std::byte* p, size_t n, uint32_t crc) {
+  for (size_t i = 0; i < n; ++i) crc = kCrcTable[(crc ^ static_cast<uint8_t>(p[i])) & 0xFFu] ^ (crc >> 8);
+  return crc;
+}
+#if defined(__x86_64__)
+// The SSE4.2 CRC32 instruction computes exactly this polynomial (Castagnoli, reflected); about
+// 20x faster than the table, which matters for the writer's throughput (tools/bench).
+__attribute__((target("sse4.2"))) uint32_t crc32c_sse42(const std::byte* p, size_t n, uint32_t crc) {
+  uint64_t c = crc;
+  while (n >= 8) {
+    uint64_t v;
+    std::memcpy(&v, p, 8);
+    c = __builtin_ia32_crc32di(c, v);
+    p += 8;
+    n -= 8;
+  }
+  auto c32 = static_cast<uint32_t>(c);
+  while (n > 0) {
+    c32 = __builtin_ia32_crc32qi(c32, static_cast<uint8_t>(*p));
+    ++p;
+    --n;
+  }
+  return c32;
+}
+bool have_sse42() {
+  static const bool yes = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("sse4.2") != 0;
+  }();
+  return yes;
+}
+#endif
+}  // namespace
+
 uint32_t crc32c(std::span<const std::byte> data, uint32_t crc) {
   crc = ~crc;
-  for (std::byte b : data) crc = kCrcTable[(crc ^ static_cast<uint8_t>(b)) & 0xFFu] ^ (crc >> 8);
-  return ~crc;
+#if defined(__x86_64__)
+  if (have_sse42()) return ~crc32c_sse42(data.data(), data.size(), crc);
+#endif
+  return ~crc32c_table(data.data(), data.size(), crc);
+}
+
+/// The portable table implementation (tests compare it with the hardware path).
+uint32_t crc32c_portable(std::span<const std::byte> data, uint32_t crc) {
+  return ~crc32c_table(data.data(), data.size(), ~crc);
 }
 
 void encode_header(const RecordHeader& h, uint32_t payload_len, std::span<std::byte, kHeaderSize> out) {

@@ -82,7 +82,11 @@ inline constexpr uint32_t kMaxPayload = 16u << 20;   ///< 16 MiB; larger lengths
 constexpr size_t encoded_size(size_t payload_len) { return kHeaderSize + payload_len + kCrcSize; }
 
 /// CRC-32C (Castagnoli, reflected, init/xorout 0xFFFFFFFF), as used for every record.
+/// Uses the SSE4.2 CRC32 instruction when the CPU has it, the table otherwise. `crc` is the value
+/// returned for the preceding bytes (0 to start), so crc32c(b, crc32c(a)) == crc32c(a ++ b).
 uint32_t crc32c(std::span<const std::byte> data, uint32_t crc = 0);
+/// Same result, always by table (for tests of the fast path).
+uint32_t crc32c_portable(std::span<const std::byte> data, uint32_t crc = 0);
 
 /// Writes header + payload + CRC into `out` (which must hold encoded_size(payload.size()) bytes);
 /// header.payload_len is taken from payload.size(). Returns the bytes written.

@@ -1,3 +1,5 @@
 trolley_test(test_records SOURCES test_records.cpp DEPS trolley::log)
 trolley_test(test_log_ring SOURCES test_ring.cpp DEPS trolley::log)
 trolley_test(test_log_writer_reader SOURCES test_writer_reader.cpp DEPS trolley::log)
+trolley_test(test_log_durability SOURCES test_durability.cpp DEPS trolley::log TIMEOUT 120)
+trolley_test(test_log_corruption SOURCES test_corruption.cpp DEPS trolley::log)

@@ -92,3 +92,13 @@ TEST(TypeNames, RoundTrip) {
     EXPECT_EQ(type_from_name(type_name(t)), t);
   EXPECT_FALSE(type_from_name("nonsense"));
 }
+
+TEST(Crc32c, FastPathAgreesWithTableOnEveryLengthAndAlignment) {
+  std::vector<std::byte> data(300);
+  for (size_t i = 0; i < data.size(); ++i) data[i] = std::byte(static_cast<uint8_t>(i * 131 + 7));
+  for (size_t off = 0; off < 9; ++off)
+    for (size_t len = 0; off + len <= data.size(); len += 1 + len / 8) {
+      const std::span<const std::byte> s(data.data() + off, len);
+      ASSERT_EQ(crc32c(s, 0x1234u), crc32c_portable(s, 0x1234u)) << off << " " << len;
+    }
+}

@@ -114,7 +114,7 @@ TEST(SpscRing, StressTwoThreadsRandomSizesNothingLostWhenConsumerKeepsUp) {
   // arrive once, in order, byte-exact. 2 million records of 0..64 bytes through a 64 KiB ring.
   uint64_t lost = 0;
   const uint64_t n = 2'000'000;
-  const auto r = stress(64 << 10, n, 64, false, lost);
+  const auto r = stress(64 << 10, n, 64, false, lost);  // random sizes 0..64 B
   EXPECT_EQ(r.received, n);
   EXPECT_EQ(r.order_errors, 0u);
   EXPECT_EQ(r.content_errors, 0u);
@@ -185,4 +185,71 @@ TEST(RingSink, StampsSequenceAndGpsAndEmitsGapAfterLoss) {
   EXPECT_EQ(c.gaps, 1u);
   EXPECT_EQ(c.pushed_records, static_cast<uint64_t>(accepted) + 2);
   EXPECT_FALSE(sink.gap_pending());
+}
+
+TEST(RingSink, StressLossIsReportedExactlyByGapRecordsAndSequenceJumps) {
+  // A fast producer and a deliberately slow consumer through a 8 KiB ring: many losses. The
+  // consumer knows nothing but what it reads: every sequence jump must be explained by the Gap
+  // record that follows it, and received + reported lost must be everything produced.
+  RingSink sink(3, 8 << 10);
+  const uint64_t n = 500'000;
+  std::atomic<bool> done{false};
+  uint64_t data_seen = 0, gap_lost = 0, gap_bytes = 0, unexplained = 0, content_errors = 0, gaps = 0;
+  std::thread consumer([&] {
+    uint64_t expect = 0, jump = 0;
+    auto fn = [&](const RecordHeader& h, std::span<const std::byte> pl) {
+      jump += h.sequence - expect;
+      expect = h.sequence + 1;
+      if (h.type == RecordType::Gap) {
+        Gap g;
+        if (!Gap::decode(pl, g)) ++content_errors;
+        if (g.lost_records != jump) ++unexplained;
+        gap_lost += g.lost_records;
+        gap_bytes += g.lost_bytes;
+        jump = 0;
+        ++gaps;
+        return;
+      }
+      if (jump != 0) ++unexplained;  // a jump not followed by a gap record
+      ++data_seen;
+      for (size_t i = 0; i < pl.size(); ++i)
+        if (pl[i] != pattern(h.host_time.ns(), i)) {
+          ++content_errors;
+          break;
+        }
+    };
+    while (!done.load(std::memory_order_acquire)) {
+      sink.ring().drain(fn, 4);
+      std::this_thread::yield();
+    }
+    sink.ring().drain(fn);
+  });
+  std::mt19937_64 rng(99);
+  std::vector<std::byte> p(300);
+  uint64_t produced_bytes = 0;
+  for (uint64_t s = 0; s < n; ++s) {
+    const size_t len = static_cast<size_t>(rng() % 301);
+    for (size_t i = 0; i < len; ++i) p[i] = pattern(s, i);
+    (void)sink.push(RecordType::RawBytes, HostTime::from_ns(static_cast<int64_t>(s)), std::span(p).first(len));
+    produced_bytes += len;
+  }
+  // Final record (retried until accepted) forces out the pending Gap record.
+  // Each refused attempt is itself a lost record (a retry is a new record to the sink).
+  uint64_t attempts = 1;
+  while (!sink.push(RecordType::Marker, HostTime::from_ns(static_cast<int64_t>(n)), {})) {
+    ++attempts;
+    std::this_thread::yield();
+  }
+  done.store(true, std::memory_order_release);
+  consumer.join();
+  const auto c = sink.counters();
+  EXPECT_GT(c.lost_records, 0u) << "the ring must overflow for this test to mean anything";
+  EXPECT_GT(gaps, 0u);
+  EXPECT_EQ(unexplained, 0u);
+  EXPECT_EQ(content_errors, 0u);
+  EXPECT_EQ(data_seen + gap_lost, n + attempts);
+  EXPECT_EQ(gap_lost, c.lost_records);
+  EXPECT_EQ(gap_bytes, c.lost_bytes);
+  EXPECT_EQ(c.gaps, gaps);
+  (void)produced_bytes;
 }
