@@ -1,3 +1,7 @@
 trolley_test(test_nmea_gpsd SOURCES test_gpsd.cpp DEPS trolley::nmea nlohmann_json::nlohmann_json TIMEOUT 120)
 trolley_test(test_nmea_framer SOURCES test_framer.cpp DEPS trolley::nmea TIMEOUT 120)
 trolley_test(test_nmea_sentences SOURCES test_sentences.cpp DEPS trolley::nmea TIMEOUT 60)
+trolley_test(test_nmea_tool SOURCES test_cmd_nmea.cpp DEPS nlohmann_json::nlohmann_json TIMEOUT 60)
+if(TARGET test_nmea_tool)
+  add_dependencies(test_nmea_tool trolley-log)
+endif()
