@@ -51,7 +51,9 @@ void PulsePairing::settle_pending(std::optional<HostTime> next_pulse) {
   if (soon < cfg_.window_min) soon = cfg_.window_min;
   const bool before = next_pulse && *next_pulse > *pending_outside_ &&
                       *next_pulse - *pending_outside_ <= soon + cfg_.guard;
-  ++stats_.rejected[static_cast<size_t>(before ? PairReject::BeforePulse : pending_reason_)];
+  const PairReject r = before ? PairReject::BeforePulse : pending_reason_;
+  ++stats_.rejected[static_cast<size_t>(r)];
+  settled_ = Settled{*pending_outside_, r};
   pending_outside_.reset();
 }
 

@@ -122,9 +122,23 @@ class PulsePairing {
   /// "before pulse" (counted in stats()).
   void on_pulse(HostTime t_host, uint64_t sequence = 0, Duration conversion_uncertainty = {});
   PairResult on_message(const TimeMessageIn& m);
+  /// End of input: counts a message still waiting for its category.
+  void finish() { settle_pending(std::nullopt); }
   const PairingStats& stats() const { return stats_; }
+  /// A rejection decided late (a message whose category needed the next pulse): arrival time
+  /// and final category. Cleared when read; for offline anomaly reports.
+  struct Settled {
+    HostTime arrival;
+    PairReject reason;
+  };
+  std::optional<Settled> take_settled() {
+    auto s = settled_;
+    settled_.reset();
+    return s;
+  }
 
  private:
+  std::optional<Settled> settled_;
   struct Pulse {
     HostTime t;
     uint64_t seq;
