@@ -21,13 +21,14 @@
 
 namespace trolley::sim {
 
-/// Simulated devices. The numeric values are also the log source ids `trolley-sim log` uses
-/// (drivers get 1.. in configuration order, 0 is the daemon; see daq/log/records.hpp).
+/// Simulated devices. The numeric values are also the log source ids `trolley-sim log` uses,
+/// assigned the way trolleyd assigns them (daq/core/daemon.cpp): 0 is the daemon, sensors 1..
+/// in configuration order (gps, adc, odometer), then the PPS source last.
 enum Device : uint16_t {
-  kDeviceGps = 1,       ///< GPS receiver serial port (NMEA)
-  kDevicePps = 2,       ///< the receiver's 1PPS output
-  kDeviceAdc = 3,       ///< ADAM-6017-style Modbus ADC, 8 channels
-  kDeviceOdometer = 4,  ///< ADAM-6051-style Modbus counter module, 2 wheels fwd/bwd
+  kDeviceGps = 1,       ///< GPS receiver serial port (NMEA), manifest kind "nmea-gps"
+  kDeviceAdc = 2,       ///< ADAM-6017-style Modbus ADC, 8 channels, kind "adc-modbus"
+  kDeviceOdometer = 3,  ///< ADAM-6051-style Modbus counter module, kind "odometer-modbus"
+  kDevicePps = 4,       ///< the receiver's 1PPS output, kind "pps-socket"
 };
 /// Printable name of a device ("gps", "pps", "adc", "odometer").
 const char* device_name(uint16_t device);

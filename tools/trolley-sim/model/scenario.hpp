@@ -184,6 +184,17 @@ struct Scenario {
   double ambient_temperature_rate_c_per_h = 2.0;
 };
 
+/// The host clock model: host time at `t_s` GPS seconds after the scenario start, for a run
+/// whose host time at the start (before the offset) is `origin`:
+///   host = origin + offset + t_s * (1 + drift_ppm * 1e-6)        (jitter is added per stamp).
+inline HostTime host_clock(const HostClock& hc, HostTime origin, double t_s) {
+  return origin + Duration::from_seconds(hc.offset_s + t_s * (1.0 + hc.drift_ppm * 1e-6));
+}
+
+/// Host time origin used by `trolley-sim log` and `trolley-sim truth` (1000 s after boot), so
+/// truth t_host_s and log host times agree.
+inline constexpr HostTime kLogHostOrigin = HostTime::from_ns(1000000000000LL);
+
 /// Parses a scenario file. On failure returns nullopt and sets `error` to
 /// "file:line:col: key: reason".
 std::optional<Scenario> load_scenario(const std::string& path, std::string& error);

@@ -82,8 +82,7 @@ struct Simulation::Impl {
 
   // Host clock: host(t) = origin + offset + (t - start) * (1 + drift).
   HostTime host_of(double t_s) const {
-    const double h = sc.host_clock.offset_s + t_s * (1.0 + sc.host_clock.drift_ppm * 1e-6);
-    return origin + Duration::from_seconds(h);
+    return host_clock(sc.host_clock, origin, t_s);
   }
   double t_of_host(HostTime h) const {
     return ((h - origin).seconds() - sc.host_clock.offset_s) / (1.0 + sc.host_clock.drift_ppm * 1e-6);

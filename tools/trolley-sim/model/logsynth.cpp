@@ -1,0 +1,244 @@
+#include "tools/trolley-sim/model/logsynth.hpp"
+
+#include <chrono>
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+
+#include "daq/log/manifest.hpp"
+#include "daq/log/segment.hpp"
+#include "daq/log/writer.hpp"
+#include "tools/trolley-sim/model/events.hpp"
+#include "tools/trolley-sim/model/random.hpp"
+#include "tools/trolley-sim/model/trolley_params.hpp"
+
+namespace trolley::sim {
+namespace {
+
+constexpr int64_t kGpsToUnixS = 315964800;  // 1980-01-06 in POSIX seconds
+
+class Emitter {
+ public:
+  Emitter(log::RunWriter& w) : w_(w) {}
+  bool emit(log::RecordType type, uint16_t source, HostTime t, std::span<const std::byte> payload) {
+    log::RecordHeader h;
+    h.type = type;
+    h.source = source;
+    h.flags = log::kFlagSimulated;
+    h.sequence = seq_[source]++;
+    h.host_time = t;
+    h.gps_time_ns = kUnknownTimeNs;
+    ++records_;
+    return w_.append(h, payload);
+  }
+  template <class P>
+  bool emit(log::RecordType type, uint16_t source, HostTime t, const P& p) {
+    buf_.clear();
+    p.encode(buf_);
+    return emit(type, source, t, std::span<const std::byte>(buf_));
+  }
+  uint64_t records() const { return records_; }
+
+ private:
+  log::RunWriter& w_;
+  uint64_t seq_[8]{};
+  uint64_t records_ = 0;
+  std::vector<std::byte> buf_;
+};
+
+// Rewrites the creation time in every segment header (the writer stamps CLOCK_REALTIME; a
+// simulated run carries simulated time so that runs are reproducible byte for byte).
+bool stamp_segments(const std::filesystem::path& dir, int64_t created_unix_ns, std::string& error) {
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    if (!log::parse_segment_file_name(e.path().filename().string())) continue;
+    std::fstream f(e.path(), std::ios::in | std::ios::out | std::ios::binary);
+    std::array<std::byte, log::kSegmentHeaderSize> hb{};
+    f.read(reinterpret_cast<char*>(hb.data()), static_cast<std::streamsize>(hb.size()));
+    log::SegmentHeader h;
+    if (!f || log::decode_segment_header(hb, h) != log::SegmentHeaderStatus::Ok) {
+      error = e.path().string() + ": cannot re-read segment header";
+      return false;
+    }
+    h.created_unix_ns = created_unix_ns;
+    log::encode_segment_header(h, hb);
+    f.seekp(0);
+    f.write(reinterpret_cast<const char*>(hb.data()), static_cast<std::streamsize>(hb.size()));
+    if (!f) {
+      error = e.path().string() + ": cannot rewrite segment header";
+      return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
+bool synthesize_log(const Scenario& sc, uint64_t seed, const std::filesystem::path& run_dir,
+                    LogStats& stats, std::string& error) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  std::unique_ptr<Simulation> sim;
+  try {
+    sim = std::make_unique<Simulation>(sc, seed, kLogHostOrigin);
+  } catch (const std::exception& e) {
+    error = e.what();
+    return false;
+  }
+  const int64_t start_unix_ns = sc.start_gps.ns() + (kGpsToUnixS - sc.leap_seconds) * 1000000000LL;
+  const std::string calibration = calibration_toml(sc, seed);
+
+  log::Manifest m;
+  m.run_name = sc.name;
+  m.start_unix = UnixTime::from_ns(start_unix_ns);
+  m.start_host = kLogHostOrigin;
+  m.host_name = "trolley-sim";
+  m.config_snapshot = sc.source_text;
+  m.calibration_snapshot = calibration;
+  m.sources.push_back({kLogSourceDaemon, "trolleyd", "daemon", nlohmann::json::object()});
+  m.sources.push_back({kDeviceGps, "gps", "nmea-gps",
+                       {{"path", sc.devices.gps_link}, {"baud", sc.gps.baud}, {"simulated", true}}});
+  m.sources.push_back({kDeviceAdc, "adc", "adc-modbus",
+                       {{"host", sc.devices.modbus_host}, {"port", sc.devices.modbus_port},
+                        {"rate_hz", sc.adc.rate_hz}, {"simulated", true}}});
+  m.sources.push_back({kDeviceOdometer, "odometer", "odometer-modbus",
+                       {{"host", sc.devices.modbus_host}, {"port", sc.devices.modbus_port},
+                        {"rate_hz", sc.odometer.rate_hz}, {"counts_per_rev", 4 * sc.odometer.pulses_per_rev},
+                        {"simulated", true}}});
+  m.sources.push_back({kDevicePps, "pps", "pps-socket", {{"path", sc.devices.pps_socket}, {"simulated", true}}});
+  m.extras["simulated"] = true;
+  m.extras["seed"] = seed;
+  m.extras["scenario"] = sc.name;
+  m.extras["scenario_file"] = sc.source_path;
+  m.extras["projection"] = {{"type", "transverse_mercator"}, {"ellipsoid", "WGS84"},
+                            {"lat0_deg", sc.projection.lat0_deg}, {"lon0_deg", sc.projection.lon0_deg},
+                            {"k0", sc.projection.k0}, {"false_easting_m", sc.projection.false_easting_m},
+                            {"false_northing_m", sc.projection.false_northing_m},
+                            {"geoid_separation_m", sc.gps.geoid_separation_m}};
+  m.extras["host_clock"] = {{"offset_s", sc.host_clock.offset_s}, {"drift_ppm", sc.host_clock.drift_ppm},
+                            {"jitter_ns", sc.host_clock.jitter_ns}};
+
+  log::WriterOptions wo;
+  wo.fdatasync_interval = Duration::from_ns(-1);  // a synthesised run needs no crash safety
+  wo.buffer_bytes = 4u << 20;
+  auto writer = log::RunWriter::create(run_dir, m, wo, error);
+  if (!writer) return false;
+  Emitter out(*writer);
+
+  const HostTime t0 = kLogHostOrigin;
+  out.emit(log::RecordType::ConfigBlob, kLogSourceDaemon, t0, log::ConfigBlob{"scenario.toml", sc.source_text});
+  out.emit(log::RecordType::ConfigBlob, kLogSourceDaemon, t0, log::ConfigBlob{"calibration.toml", calibration});
+  uint32_t errors[8]{};
+  bool gone[8]{}, timeout[8]{}, exception[8]{};
+  uint8_t exc_code[8]{};
+  for (uint16_t d : {kDeviceGps, kDeviceAdc, kDeviceOdometer, kDevicePps})
+    out.emit(log::RecordType::DeviceStatus, d, t0, log::DeviceStatus{log::DeviceState::Connected, 0, "connected"});
+
+  Rng rng(seed, 60);
+  const double byte_s = 10.0 / static_cast<double>(sc.gps.baud);
+  std::vector<std::byte> bytes;
+  log::AdcFrame frame;
+  frame.raw.resize(8);
+  frame.volts.resize(8);
+  frame.scan_duration = Duration::from_ms(2);
+  log::OdometerSample odo;
+  odo.wheels.resize(2);
+  Event ev;
+  HostTime last = t0;
+  while (sim->next(ev)) {
+    bool ok = true;
+    if (auto* n = std::get_if<NmeaOut>(&ev)) {
+      // Serial reads return <= 64 bytes; each chunk's first-byte time follows from the baud rate.
+      for (size_t off = 0; off < n->bytes.size(); off += 64) {
+        const size_t len = std::min<size_t>(64, n->bytes.size() - off);
+        const HostTime t = n->t_host_first_byte + Duration::from_seconds(static_cast<double>(off) * byte_s) +
+                           Duration::from_seconds(sc.host_clock.jitter_ns * 1e-9 * std::fabs(rng.normal()));
+        bytes.resize(len);
+        std::memcpy(bytes.data(), n->bytes.data() + off, len);
+        ok = out.emit(log::RecordType::RawBytes, kDeviceGps, t, std::span<const std::byte>(bytes)) && ok;
+      }
+      last = n->t_host_first_byte;
+    } else if (auto* p = std::get_if<PpsOut>(&ev)) {
+      log::PpsEvent pe;
+      pe.source_sequence = p->sequence;
+      pe.assert_edge = p->assert_edge ? 1 : 0;
+      pe.domain = log::ClockDomain::Monotonic;
+      pe.raw_stamp_ns = p->t_host_edge.ns();
+      pe.conversion_uncertainty_ns = 0;
+      ok = out.emit(log::RecordType::PpsEvent, kDevicePps, p->t_host_edge, pe);
+      last = p->t_host_edge;
+    } else if (auto* a = std::get_if<AdcOut>(&ev)) {
+      last = a->t_host;
+      if (timeout[kDeviceAdc] || exception[kDeviceAdc]) {
+        const std::string why = timeout[kDeviceAdc] ? "modbus: timeout"
+                                                    : "modbus exception " + std::to_string(exc_code[kDeviceAdc]);
+        ok = out.emit(log::RecordType::DeviceStatus, kDeviceAdc, a->t_host,
+                      log::DeviceStatus{log::DeviceState::Error, ++errors[kDeviceAdc], why});
+      } else {
+        for (size_t i = 0; i < 8; ++i) {
+          const uint16_t raw = adc_counts(a->volts[i]);
+          frame.raw[i] = raw;
+          frame.volts[i] = adc_volts(raw);
+        }
+        ok = out.emit(log::RecordType::AdcFrame, kDeviceAdc, a->t_host, frame);
+      }
+    } else if (auto* o = std::get_if<OdoOut>(&ev)) {
+      last = o->t_host;
+      if (timeout[kDeviceOdometer] || exception[kDeviceOdometer]) {
+        const std::string why = timeout[kDeviceOdometer]
+                                    ? "modbus: timeout"
+                                    : "modbus exception " + std::to_string(exc_code[kDeviceOdometer]);
+        ok = out.emit(log::RecordType::DeviceStatus, kDeviceOdometer, o->t_host,
+                      log::DeviceStatus{log::DeviceState::Error, ++errors[kDeviceOdometer], why});
+      } else {
+        odo.wheels[0] = o->counts[0];
+        odo.wheels[1] = o->counts[1];
+        ok = out.emit(log::RecordType::OdometerSample, kDeviceOdometer, o->t_host, odo);
+      }
+    } else if (auto* f = std::get_if<DeviceFault>(&ev)) {
+      const uint16_t d = f->device < 8 ? f->device : 0;
+      last = f->t_host;
+      switch (f->kind) {
+        case FaultKind::Disappear:
+          gone[d] = true;
+          ok = out.emit(log::RecordType::DeviceStatus, d, f->t_host,
+                        log::DeviceStatus{log::DeviceState::Disconnected, ++errors[d],
+                                          d == kDeviceGps ? "read: EIO (device vanished)" : "connect: ECONNREFUSED"});
+          break;
+        case FaultKind::Return:
+          gone[d] = false;
+          ok = out.emit(log::RecordType::DeviceStatus, d, f->t_host,
+                        log::DeviceStatus{log::DeviceState::Connected, errors[d], "reconnected"});
+          break;
+        case FaultKind::ModbusTimeoutStart: timeout[d] = true; break;
+        case FaultKind::ModbusTimeoutEnd: timeout[d] = false; break;
+        case FaultKind::ModbusExceptionStart:
+          exception[d] = true;
+          exc_code[d] = f->exception_code;
+          break;
+        case FaultKind::ModbusExceptionEnd: exception[d] = false; break;
+      }
+    }
+    if (!ok) {
+      error = run_dir.string() + ": " + writer->error();
+      return false;
+    }
+  }
+  (void)gone;
+  if (!writer->close("end of scenario")) {
+    error = run_dir.string() + ": " + writer->error();
+    return false;
+  }
+  // Simulated stop times (close() wrote wall-clock ones) and creation times.
+  log::Manifest fin = writer->manifest();
+  fin.stop_host = last;
+  fin.stop_unix = UnixTime::from_ns(start_unix_ns + (last - t0).ns());
+  if (!log::write_manifest(run_dir, fin, error)) return false;
+  if (!stamp_segments(run_dir, start_unix_ns, error)) return false;
+  stats.records = out.records();
+  stats.bytes = writer->counters().bytes;
+  stats.simulated_s = (last - t0).seconds();
+  stats.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return true;
+}
+
+}  // namespace trolley::sim

@@ -1,0 +1,37 @@
+#pragma once
+// Truth output of `trolley-sim truth`: a CSV at the scenario's truth rate (default 100 Hz) of
+// the real track centre line at the trolley, in the column names the processor writes, followed
+// by the trolley's pose and positions. Streamed row by row (any run length).
+//
+// Columns (units in the names):
+//   t_gps_s          GPS time, s since 1980-01-06 (printed to 0.1 ms)
+//   chainage_m       chainage of the trolley (design stationing)
+//   E_m,N_m,H_m      real track axis (design + slew + lift) at the trolley
+//   azimuth_rad      of the real axis; curvature_per_m of the design (right +)
+//   cant_mm          real cant on the cant base (left rail higher +); twist_mm_per_m = d cant/ds
+//   gauge_mm         real gauge; gradient_mrad = 1000 dH/ds of the real axis
+//   speed_m_s        d chainage/dt (signed: negative when pushed backwards)
+//   slew_mm,lift_mm  real minus design (slew + to the right, lift + up)
+//   t_host_s         host clock (CLOCK_MONOTONIC of the simulated computer, jitter-free model,
+//                    origin kLogHostOrigin as in `trolley-sim log`)
+//   roll_rad,pitch_rad,yaw_rad   trolley attitude (right-down and declines positive; yaw = azimuth)
+//   trolley_E_m,trolley_N_m,trolley_H_m   body origin (axis point shifted by the skew)
+//   antenna_E_m,antenna_N_m,antenna_H_m   GPS antenna phase centre
+//   design_E_m,design_N_m,design_H_m      design axis at the chainage
+//   accel_m_s2,skew_mm                    d speed/dt; trolley origin left of the axis
+#include <cstdint>
+#include <ostream>
+#include <string>
+
+#include "tools/trolley-sim/model/scenario.hpp"
+
+namespace trolley::sim {
+
+/// The header line (without newline).
+std::string truth_csv_header();
+/// Writes header + rows. False with `error` on a model or stream error.
+bool write_truth_csv(const Scenario& sc, uint64_t seed, std::ostream& out, std::string& error);
+/// The design alignment as the scenario's own element list (TOML, [track] keys).
+std::string design_toml(const Scenario& sc);
+
+}  // namespace trolley::sim
