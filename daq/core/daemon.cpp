@@ -1,0 +1,535 @@
+#include "daq/core/daemon.hpp"
+
+#include <pthread.h>
+#include <sched.h>
+#include <signal.h>
+
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "daq/core/journal.hpp"
+#include "daq/core/registry.hpp"
+#include "daq/core/runs.hpp"
+#include "daq/log/manifest.hpp"
+#include "daq/log/recorder.hpp"
+#include "daq/log/ring_sink.hpp"
+#include "daq/log/writer.hpp"
+#include "trolley/version.hpp"
+
+namespace trolley::daq {
+
+using nlohmann::json;
+
+struct Daemon::Slot {
+  SensorConfig cfg;
+  uint16_t source = 0;
+  std::unique_ptr<ProxySink> proxy;
+  std::unique_ptr<drivers::Driver> driver;
+  std::jthread thread;
+  std::mutex mu;
+  std::string rt_warning;  // written by the driver thread at start (mu)
+  // Rate estimate, updated by periodic() under Daemon::mu_.
+  uint64_t prev_records = 0;
+  HostTime prev_t;
+  double rate_hz = 0;
+};
+
+struct Daemon::ActiveRun {
+  std::string name;
+  std::filesystem::path dir;
+  std::vector<std::unique_ptr<log::RingSink>> rings;  // [0] daemon, [i] slot i-1, [N+1] pps
+  std::unique_ptr<log::RunWriter> writer;
+  std::unique_ptr<log::Recorder> recorder;
+  HostTime start_host;
+  UnixTime start_unix;
+  uint64_t markers = 0;
+};
+
+namespace {
+
+json error_reply(const std::string& why) { return json{{"ok", false}, {"error", why}}; }
+
+bool read_file(const std::filesystem::path& p, std::string& out, std::string& error) {
+  std::ifstream in(p, std::ios::binary);
+  if (!in) {
+    error = p.string() + ": cannot read: " + std::strerror(errno);
+    return false;
+  }
+  std::ostringstream s;
+  s << in.rdbuf();
+  out = s.str();
+  return true;
+}
+
+/// Starts a thread (via `fn`) with SCHED_FIFO `prio` and affinity `cpu` inherited from the
+/// calling thread (glibc threads inherit both by default), restoring the caller's settings after.
+/// Returns the warning of apply_thread_rt ("" if applied or nothing asked).
+template <class F>
+std::string start_inheriting_rt(int prio, int cpu, F&& fn) {
+  if (prio <= 0 && cpu < 0) {
+    fn();
+    return {};
+  }
+  int policy = 0;
+  sched_param old_param{};
+  pthread_getschedparam(pthread_self(), &policy, &old_param);
+  cpu_set_t old_set;
+  CPU_ZERO(&old_set);
+  pthread_getaffinity_np(pthread_self(), sizeof old_set, &old_set);
+  const std::string warn = apply_thread_rt(prio, cpu);
+  fn();
+  pthread_setschedparam(pthread_self(), policy, &old_param);
+  pthread_setaffinity_np(pthread_self(), sizeof old_set, &old_set);
+  return warn;
+}
+
+double mib(uint64_t b) { return static_cast<double>(b) / (1024.0 * 1024.0); }
+
+}  // namespace
+
+Daemon::Daemon(Config cfg) : cfg_(std::move(cfg)) {}
+
+Daemon::~Daemon() {
+  if (control_) control_->stop();
+  {
+    std::lock_guard lock(mu_);
+    if (run_) stop_locked("daemon shutting down");
+  }
+  for (auto& s : slots_) s->thread.request_stop();
+  for (auto& s : slots_) {
+    if (s->thread.joinable()) s->thread.join();
+  }
+  if (timing_) timing_->stop();
+}
+
+void Daemon::prepare_signals() {
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGTERM);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGHUP);
+  pthread_sigmask(SIG_BLOCK, &set, nullptr);
+  ::signal(SIGPIPE, SIG_IGN);
+  ::signal(SIGXFSZ, SIG_IGN);
+}
+
+bool Daemon::open(std::string& error) {
+  started_ = host_now();
+  std::error_code ec;
+  std::filesystem::create_directories(cfg_.logging.data_dir, ec);
+  if (ec || !std::filesystem::is_directory(cfg_.logging.data_dir)) {
+    error = "logging.data_dir: " + cfg_.logging.data_dir.string() + ": " +
+            (ec ? ec.message() : std::string("not a directory"));
+    return false;
+  }
+  for (const auto& r : recover_interrupted_runs(cfg_.logging.data_dir)) {
+    if (r.ok) {
+      journal().log(Priority::Warning, "run " + r.name + " was left open (crash or power cut): closed and marked interrupted, " +
+                                           std::to_string(r.records) + " records recovered, " +
+                                           std::to_string(r.corrupt_bytes + r.truncated_tail_bytes) + " damaged bytes");
+    } else {
+      journal().log(Priority::Error, "run " + r.name + ": recovery failed: " + r.error);
+    }
+  }
+  if (!cfg_.daemon.calibration.empty()) {
+    std::string why;
+    if (!read_file(cfg_.daemon.calibration, calibration_text_, why)) {
+      error = "daemon.calibration: " + why;
+      return false;
+    }
+  }
+  if (cfg_.daemon.mlockall) {
+    const std::string w = lock_memory();
+    if (!w.empty()) {
+      warnings_.push_back(w);
+      journal().log(Priority::Warning, w);
+    }
+  }
+
+  const uint32_t extra = cfg_.daemon.simulated ? log::kFlagSimulated : 0u;
+  daemon_sink_ = std::make_unique<ProxySink>();
+  daemon_sink_->set_extra_flags(extra);
+  uint16_t next_id = 1;
+  for (const auto& sc : cfg_.sensors) {
+    if (!sc.enabled) continue;
+    auto slot = std::make_unique<Slot>();
+    slot->cfg = sc;
+    slot->source = next_id++;
+    const std::string name = sc.name;
+    const bool ts = sc.kind == "nmea-gps" && sc.time_source;
+    slot->proxy = std::make_unique<ProxySink>(
+        [this, name, ts](log::RecordType t, HostTime h, std::span<const std::byte> p) { tap(name, ts, t, h, p); });
+    slot->proxy->set_extra_flags(extra);
+    slot->driver = make_driver(sc, *slot->proxy, error);
+    if (!slot->driver) return false;
+    slots_.push_back(std::move(slot));
+  }
+  pps_sink_ = std::make_unique<ProxySink>();
+  pps_sink_->set_extra_flags(extra);
+  if (cfg_.timing.pps != "none") pps_source_ = next_id++;
+  timing_ = std::make_unique<TimingService>(cfg_.timing, *pps_sink_, *daemon_sink_);
+  if (!timing_->open(error)) return false;
+
+  control_ = ControlServer::open(cfg_.control.socket, cfg_.control.group, cfg_.control.max_clients,
+                                 [this](const json& r) { return handle(r); }, error);
+  if (!control_) {
+    error = "control.socket: " + error;
+    return false;
+  }
+
+  timing_->start();
+  for (auto& sp : slots_) {
+    Slot* s = sp.get();
+    s->thread = std::jthread([s](std::stop_token st) {
+      const std::string w = apply_thread_rt(s->cfg.rt_priority, s->cfg.cpu);
+      if (!w.empty()) {
+        std::lock_guard lock(s->mu);
+        s->rt_warning = w;
+        journal().log(Priority::Warning, "sensor " + s->cfg.name + ": " + w);
+      }
+      s->driver->run(st);
+    });
+  }
+  control_->start();
+  journal().log(Priority::Notice, std::string("trolleyd ") + kVersion + " ready: " + std::to_string(slots_.size()) +
+                                      " sensors, control socket " + cfg_.control.socket.string() + ", data " +
+                                      cfg_.logging.data_dir.string());
+  return true;
+}
+
+void Daemon::tap(const std::string& sensor, bool time_source, log::RecordType type, HostTime t,
+                 std::span<const std::byte> payload) {
+  if (type == log::RecordType::TimeMessage && time_source) {
+    log::TimeMessage m;
+    if (log::TimeMessage::decode(payload, m)) timing_->on_time_message(t, m);
+  } else if (type == log::RecordType::DeviceStatus) {
+    log::DeviceStatus ds;
+    if (!log::DeviceStatus::decode(payload, ds)) return;
+    const Priority p = ds.state == log::DeviceState::Connected ? Priority::Notice : Priority::Warning;
+    journal().log_limited(sensor + ".status." + std::string(log::device_state_name(ds.state)), p,
+                          "sensor " + sensor + ": " + std::string(log::device_state_name(ds.state)) +
+                              (ds.text.empty() ? "" : ": " + ds.text) + " (errors " + std::to_string(ds.error_count) + ")");
+  }
+}
+
+json Daemon::handle(const json& req) {
+  const std::string cmd = req.value("cmd", "");
+  for (const auto& [k, v] : req.items()) {
+    static const std::set<std::string> known = {"cmd", "id", "name", "text"};
+    if (!known.count(k)) return error_reply("unknown member \"" + k + "\"");
+  }
+  if (cmd == "status") return cmd_status();
+  if (cmd == "start") return cmd_start(req);
+  if (cmd == "stop") return cmd_stop("stopped by operator");
+  if (cmd == "mark") return cmd_mark(req);
+  if (cmd == "runs") return cmd_runs();
+  if (cmd == "ping") return json{{"ok", true}, {"version", kVersion}};
+  return error_reply("unknown command \"" + cmd + "\" (expected status, start, stop, mark, runs, ping)");
+}
+
+json Daemon::cmd_start(const json& req) {
+  std::lock_guard lock(mu_);
+  if (run_) return error_reply("already recording run " + run_->name);
+  std::string name;
+  if (req.contains("name") && !req["name"].is_null()) {
+    if (!req["name"].is_string()) return error_reply("name: must be a string");
+    name = req["name"].get<std::string>();
+    if (!valid_name(name)) {
+      return error_reply("name: invalid run name (allowed: [A-Za-z0-9._-], 1..64 characters, not starting with '.')");
+    }
+  } else {
+    name = default_run_name(unix_now());
+  }
+  const std::filesystem::path dir = cfg_.logging.data_dir / name;
+  std::error_code ec;
+  if (std::filesystem::exists(dir, ec)) return error_reply("run " + name + " exists; runs are never reused");
+  if (auto ds = disk_space(cfg_.logging.data_dir); ds && ds->free_bytes < cfg_.logging.min_free_bytes) {
+    return error_reply("disk guard: " + std::to_string(static_cast<long>(mib(ds->free_bytes))) + " MiB free, minimum " +
+                       std::to_string(static_cast<long>(mib(cfg_.logging.min_free_bytes))) + " MiB");
+  }
+  if (!cfg_.daemon.calibration.empty()) {
+    std::string why;
+    std::string text;
+    if (!read_file(cfg_.daemon.calibration, text, why)) return error_reply("daemon.calibration: " + why);
+    calibration_text_ = std::move(text);
+  }
+
+  auto run = std::make_unique<ActiveRun>();
+  run->name = name;
+  run->dir = dir;
+  log::Manifest m;
+  m.run_name = name;
+  m.software_version = kVersion;
+  m.config_snapshot = cfg_.text;
+  m.calibration_snapshot = calibration_text_;
+  m.sources.push_back({log::kDaemonSource, "trolleyd", "daemon", json::object()});
+  for (const auto& s : slots_) {
+    json details = json::parse(s->cfg.details_json, nullptr, false);
+    if (details.is_discarded()) details = json::object();
+    m.sources.push_back({s->source, s->cfg.name, s->cfg.kind, details});
+  }
+  if (pps_source_) {
+    m.sources.push_back({pps_source_, "pps", "pps-" + cfg_.timing.pps, json{{"path", cfg_.timing.pps_path}}});
+  }
+  m.extras["config_file"] = cfg_.file.string();
+  m.extras["calibration_file"] = cfg_.daemon.calibration.string();
+  m.extras["simulated"] = cfg_.daemon.simulated;
+  log::WriterOptions wo;
+  wo.segment_max_bytes = cfg_.logging.segment_max_bytes;
+  wo.segment_max_duration = cfg_.logging.segment_max_duration;
+  wo.fdatasync_interval = cfg_.logging.fdatasync_interval;
+  std::string error;
+  run->writer = log::RunWriter::create(dir, m, wo, error);
+  if (!run->writer) return error_reply("cannot create run: " + error);
+  run->start_host = host_now();
+  run->start_unix = unix_now();
+
+  const uint16_t n = static_cast<uint16_t>(slots_.size() + (pps_source_ ? 2 : 1));
+  std::vector<log::RingSink*> ptrs;
+  for (uint16_t id = 0; id < n; ++id) {
+    run->rings.push_back(std::make_unique<log::RingSink>(id, cfg_.logging.ring_bytes, timing_.get(), id == 0));
+    ptrs.push_back(run->rings.back().get());
+  }
+  run->recorder = std::make_unique<log::Recorder>(*run->writer, ptrs);
+  const std::string w = start_inheriting_rt(cfg_.daemon.rt_priority, cfg_.daemon.cpu, [&] { run->recorder->start(); });
+  if (!w.empty()) journal().log_limited("writer.rt", Priority::Warning, "writer thread: " + w);
+
+  daemon_sink_->attach(run->rings[0].get());
+  for (auto& s : slots_) s->proxy->attach(run->rings[s->source].get());
+  if (pps_source_) pps_sink_->attach(run->rings[pps_source_].get());
+
+  std::vector<std::byte> buf;
+  log::ConfigBlob cb{"trolleyd.toml", cfg_.text};
+  cb.encode(buf);
+  daemon_sink_->push(log::RecordType::ConfigBlob, run->start_host, buf);
+  if (!cfg_.daemon.calibration.empty()) {
+    buf.clear();
+    log::ConfigBlob cal{"calibration.toml", calibration_text_};
+    cal.encode(buf);
+    daemon_sink_->push(log::RecordType::ConfigBlob, run->start_host, buf);
+  }
+  journal().log(Priority::Notice, "recording started: run " + name + " in " + dir.string());
+  run_ = std::move(run);
+  last_run_ = name;
+  return json{{"ok", true}, {"run", name}, {"dir", dir.string()}};
+}
+
+json Daemon::stop_locked(const std::string& reason) {
+  ActiveRun& r = *run_;
+  daemon_sink_->detach();
+  for (auto& s : slots_) s->proxy->detach();
+  pps_sink_->detach();
+  r.recorder->stop();  // drains every ring, flushes
+  const log::RecorderCounters rc = r.recorder->counters();
+  json sources = json::array();
+  uint64_t lost = 0;
+  for (const auto& ring : r.rings) {
+    const auto c = ring->counters();
+    lost += c.lost_records;
+    sources.push_back({{"id", ring->source()}, {"records", c.pushed_records}, {"lost_records", c.lost_records},
+                       {"lost_bytes", c.lost_bytes}, {"gaps", c.gaps}});
+  }
+  std::string why = reason;
+  if (r.writer->state() == log::WriterState::Failed) why = "writer failed: " + r.writer->error();
+  r.writer->manifest().extras["recording"] = {{"records", rc.records},
+                                             {"bytes", rc.bytes},
+                                             {"discarded_records", rc.discarded_records},
+                                             {"lost_records", lost},
+                                             {"markers", r.markers},
+                                             {"sources", sources}};
+  const bool ok = r.writer->close(why);
+  const double dur = (host_now() - r.start_host).seconds();
+  json reply{{"ok", true}, {"run", r.name}, {"duration_s", dur}, {"records", rc.records},
+             {"lost_records", lost}, {"reason", why}, {"clean", ok}};
+  if (!ok) reply["error"] = r.writer->error();
+  last_stop_reason_ = why;
+  journal().log(ok ? Priority::Notice : Priority::Error,
+                "recording stopped: run " + r.name + ": " + why + "; " + std::to_string(rc.records) + " records, " +
+                    std::to_string(lost) + " lost" + (ok ? "" : "; close: " + r.writer->error()));
+  run_.reset();
+  return reply;
+}
+
+json Daemon::cmd_stop(const std::string& reason) {
+  std::lock_guard lock(mu_);
+  if (!run_) return error_reply("not recording");
+  return stop_locked(reason);
+}
+
+json Daemon::cmd_mark(const json& req) {
+  if (!req.contains("text") || !req["text"].is_string()) return error_reply("text: missing or not a string");
+  const std::string text = req["text"].get<std::string>();
+  if (text.empty() || text.size() > 1024) return error_reply("text: must be 1..1024 bytes");
+  std::lock_guard lock(mu_);
+  if (!run_) return error_reply("not recording");
+  std::vector<std::byte> buf;
+  log::Marker mk{text};
+  mk.encode(buf);
+  const HostTime t = host_now();
+  if (!daemon_sink_->push(log::RecordType::Marker, t, buf)) return error_reply("marker lost: ring full");
+  ++run_->markers;
+  return json{{"ok", true}, {"run", run_->name}, {"host_time_ns", t.ns()}};
+}
+
+json Daemon::cmd_runs() {
+  json runs = json::array();
+  std::string current;
+  {
+    std::lock_guard lock(mu_);
+    if (run_) current = run_->name;
+  }
+  for (const auto& r : list_runs(cfg_.logging.data_dir)) {
+    json j{{"name", r.name},
+           {"start_unix_s", r.start_unix_s},
+           {"duration_s", r.duration_s},
+           {"bytes", r.bytes},
+           {"interrupted", r.interrupted},
+           {"stop_reason", r.stop_reason},
+           {"recording", r.name == current}};
+    if (!r.manifest_ok) j["manifest_error"] = r.stop_reason;
+    runs.push_back(std::move(j));
+  }
+  return json{{"ok", true}, {"runs", runs}};
+}
+
+json Daemon::cmd_status() {
+  std::lock_guard lock(mu_);
+  const HostTime now = host_now();
+  json j{{"ok", true}, {"version", kVersion}, {"state", run_ ? "recording" : "idle"},
+         {"uptime_s", (now - started_).seconds()}};
+  if (run_) {
+    const auto rc = run_->recorder->counters();
+    j["run"] = {{"name", run_->name}, {"dir", run_->dir.string()}, {"duration_s", (now - run_->start_host).seconds()},
+                {"records", rc.records}, {"bytes", rc.bytes}, {"discarded_records", rc.discarded_records},
+                {"markers", run_->markers}};
+  } else {
+    j["run"] = nullptr;
+  }
+  j["last_run"] = last_run_;
+  j["last_stop_reason"] = last_stop_reason_;
+  json sensors = json::array();
+  for (auto& s : slots_) {
+    const drivers::DriverStatus ds = s->driver->status();
+    json e{{"name", s->cfg.name}, {"kind", s->cfg.kind}, {"source", s->source}, {"state", ds.state},
+           {"records", ds.records}, {"bytes", ds.bytes}, {"rate_hz", s->rate_hz}, {"errors", ds.errors},
+           {"decode_errors", ds.decode_errors}, {"reconnects", ds.reconnects}, {"last_error", ds.last_error}};
+    e["last_record_age_s"] = ds.last_record.ns() != 0 ? json((now - ds.last_record).seconds()) : json(nullptr);
+    {
+      std::lock_guard sl(s->mu);
+      if (!s->rt_warning.empty()) e["rt_warning"] = s->rt_warning;
+    }
+    if (run_) {
+      const auto c = run_->rings[s->source]->counters();
+      e["ring"] = {{"fill", c.fill_fraction}, {"lost_records", c.lost_records}, {"lost_bytes", c.lost_bytes}, {"gaps", c.gaps}};
+    }
+    sensors.push_back(std::move(e));
+  }
+  j["sensors"] = sensors;
+  j["clock"] = timing_->status();
+  if (run_) {
+    const auto c0 = run_->rings[0]->counters();
+    j["clock"]["ring_lost_records"] = c0.lost_records;
+    if (pps_source_) {
+      const auto c = run_->rings[pps_source_]->counters();
+      j["clock"]["pps_ring"] = {{"fill", c.fill_fraction}, {"lost_records", c.lost_records}, {"gaps", c.gaps}};
+    }
+  }
+  json disk{{"data_dir", cfg_.logging.data_dir.string()}, {"min_free_bytes", cfg_.logging.min_free_bytes}};
+  if (auto ds = disk_space(cfg_.logging.data_dir)) {
+    disk["free_bytes"] = ds->free_bytes;
+    disk["total_bytes"] = ds->total_bytes;
+  }
+  j["disk"] = disk;
+  json warnings = warnings_;
+  if (const std::string w = timing_->rt_warning(); !w.empty()) warnings.push_back("timing thread: " + w);
+  for (auto& s : slots_) {
+    std::lock_guard sl(s->mu);
+    if (!s->rt_warning.empty()) warnings.push_back("sensor " + s->cfg.name + ": " + s->rt_warning);
+  }
+  j["warnings"] = warnings;
+  j["journal_suppressed"] = journal().suppressed();
+  return j;
+}
+
+std::string Daemon::status_line() {
+  // mu_ held by the caller.
+  std::string s = run_ ? "recording " + run_->name : "idle";
+  s += "; clock " + timing_->state_name();
+  uint64_t errors = 0;
+  for (auto& sl : slots_) {
+    const auto ds = sl->driver->status();
+    errors += ds.errors + ds.decode_errors;
+  }
+  s += "; sensor errors " + std::to_string(errors);
+  if (!last_stop_reason_.empty() && !run_) s += "; last stop: " + last_stop_reason_;
+  return s;
+}
+
+void Daemon::periodic(HostTime now) {
+  std::lock_guard lock(mu_);
+  for (auto& s : slots_) {
+    const auto ds = s->driver->status();
+    if (s->prev_t.ns() != 0) {
+      const double dt = (now - s->prev_t).seconds();
+      if (dt > 0) s->rate_hz = static_cast<double>(ds.records - s->prev_records) / dt;
+    }
+    s->prev_records = ds.records;
+    s->prev_t = now;
+  }
+  if (run_) {
+    const auto rc = run_->recorder->counters();
+    if (rc.discarded_records > 0) {
+      stop_locked("writer failed");  // stop_locked replaces the reason by the writer's error
+    } else if (auto ds = disk_space(run_->dir); ds && ds->free_bytes < cfg_.logging.min_free_bytes) {
+      stop_locked("disk guard: " + std::to_string(static_cast<long>(mib(ds->free_bytes))) + " MiB free, minimum " +
+                  std::to_string(static_cast<long>(mib(cfg_.logging.min_free_bytes))) + " MiB");
+    }
+  }
+  notifier_.status(status_line());
+}
+
+int Daemon::run() {
+  {
+    std::lock_guard lock(mu_);
+    notifier_.ready(status_line());
+  }
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGTERM);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGHUP);
+  HostTime next_status = host_now();
+  while (!exit_requested_) {
+    timespec ts{0, 100'000'000};
+    const int sig = sigtimedwait(&set, nullptr, &ts);
+    if (sig == SIGTERM || sig == SIGINT) {
+      journal().log(Priority::Notice, std::string("received ") + (sig == SIGTERM ? "SIGTERM" : "SIGINT") + ", shutting down");
+      break;
+    }
+    if (sig == SIGHUP) journal().log(Priority::Info, "SIGHUP ignored (restart to reload the configuration)");
+    const HostTime now = host_now();
+    notifier_.watchdog(now);
+    if (now >= next_status) {
+      periodic(now);
+      next_status = now + cfg_.daemon.status_interval;
+    }
+  }
+  notifier_.stopping();
+  if (control_) control_->stop();
+  {
+    std::lock_guard lock(mu_);
+    if (run_) stop_locked("SIGTERM: daemon shutting down");
+  }
+  for (auto& s : slots_) s->thread.request_stop();
+  for (auto& s : slots_) {
+    if (s->thread.joinable()) s->thread.join();
+  }
+  timing_->stop();
+  journal().log(Priority::Notice, "trolleyd stopped");
+  return 0;
+}
+
+}  // namespace trolley::daq

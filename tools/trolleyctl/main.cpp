@@ -1,0 +1,179 @@
+// trolleyctl: the operator's command line for trolleyd (docs/control-protocol.md,
+// docs/operator-guide.md).
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include "daq/core/config.hpp"
+#include "daq/core/control.hpp"
+
+namespace {
+
+using nlohmann::json;
+
+constexpr const char* kUsage =
+    "usage: trolleyctl [--socket PATH] COMMAND\n"
+    "  status [--json]        state, run, sensors, clock, rings, disk\n"
+    "  start [--name NAME]    start recording (NAME: [A-Za-z0-9._-], at most 64 characters)\n"
+    "  stop                   stop recording (flush, manifest, fsync)\n"
+    "  mark TEXT              write a marker record (kilometre post, switch, ...)\n"
+    "  runs [--json]          list runs: name, duration, size\n"
+    "Socket: --socket, else $TROLLEY_CONTROL_SOCKET, else /run/trolleyd/control.sock.\n"
+    "Exit codes: 0 done; 1 refused by trolleyd (reason on stderr); 2 trolleyd not reachable or\n"
+    "no valid reply; 64 usage error (bad command, option or run name).\n";
+
+int usage(const char* why) {
+  if (why) std::fprintf(stderr, "trolleyctl: %s\n", why);
+  std::fputs(kUsage, stderr);
+  return 64;
+}
+
+std::string fmt(const json& j, const char* key, const char* f, double scale = 1.0) {
+  if (!j.contains(key) || !j[key].is_number()) return "-";
+  char b[64];
+  std::snprintf(b, sizeof b, f, j[key].get<double>() * scale);
+  return b;
+}
+
+std::string human_bytes(double b) {
+  const char* units[] = {"B", "KiB", "MiB", "GiB", "TiB"};
+  int u = 0;
+  while (b >= 1024 && u < 4) {
+    b /= 1024;
+    ++u;
+  }
+  char s[32];
+  std::snprintf(s, sizeof s, u ? "%.1f %s" : "%.0f %s", b, units[u]);
+  return s;
+}
+
+void print_status(const json& r) {
+  std::printf("state: %s", r.value("state", "?").c_str());
+  if (r.contains("run") && r["run"].is_object()) {
+    const json& run = r["run"];
+    std::printf("  run %s  %s s  %s records", run.value("name", "").c_str(), fmt(run, "duration_s", "%.1f").c_str(),
+                fmt(run, "records", "%.0f").c_str());
+  } else if (!r.value("last_stop_reason", "").empty()) {
+    std::printf("  (last run %s: %s)", r.value("last_run", "").c_str(), r.value("last_stop_reason", "").c_str());
+  }
+  std::printf("\n");
+  if (r.contains("clock")) {
+    const json& c = r["clock"];
+    std::printf("clock: %s  pps %s  pulses %s  jitter %s ns  drift %s ppm  bound %s ns\n", c.value("state", "?").c_str(),
+                c.value("pps_source", "?").c_str(), fmt(c, "pulses", "%.0f").c_str(), fmt(c, "jitter_ns", "%.0f").c_str(),
+                fmt(c, "drift_ppm", "%.3f").c_str(), fmt(c, "error_bound_ns", "%.0f").c_str());
+  }
+  std::printf("%-10s %-17s %-13s %9s %9s %7s %7s %6s %6s %s\n", "sensor", "kind", "state", "records", "rate/Hz",
+              "age/s", "errors", "decode", "ring%", "lost");
+  for (const auto& s : r.value("sensors", json::array())) {
+    std::string ring = "-", lost = "-";
+    if (s.contains("ring")) {
+      ring = fmt(s["ring"], "fill", "%.1f", 100.0);
+      lost = fmt(s["ring"], "lost_records", "%.0f");
+    }
+    std::printf("%-10s %-17s %-13s %9s %9s %7s %7s %6s %6s %s\n", s.value("name", "").c_str(),
+                s.value("kind", "").c_str(), s.value("state", "").c_str(), fmt(s, "records", "%.0f").c_str(),
+                fmt(s, "rate_hz", "%.2f").c_str(), fmt(s, "last_record_age_s", "%.2f").c_str(),
+                fmt(s, "errors", "%.0f").c_str(), fmt(s, "decode_errors", "%.0f").c_str(), ring.c_str(), lost.c_str());
+    if (!s.value("last_error", "").empty()) std::printf("           last error: %s\n", s.value("last_error", "").c_str());
+  }
+  if (r.contains("disk")) {
+    const json& d = r["disk"];
+    std::printf("disk: %s free of %s (minimum %s) in %s\n",
+                d.contains("free_bytes") ? human_bytes(d["free_bytes"].get<double>()).c_str() : "?",
+                d.contains("total_bytes") ? human_bytes(d["total_bytes"].get<double>()).c_str() : "?",
+                human_bytes(d.value("min_free_bytes", 0.0)).c_str(), d.value("data_dir", "").c_str());
+  }
+  for (const auto& w : r.value("warnings", json::array())) std::printf("warning: %s\n", w.get<std::string>().c_str());
+}
+
+void print_runs(const json& r) {
+  std::printf("%-40s %10s %10s  %s\n", "name", "duration/s", "size", "state");
+  for (const auto& run : r.value("runs", json::array())) {
+    std::string state = run.value("recording", false) ? "recording"
+                        : run.value("interrupted", false) ? "interrupted: " + run.value("stop_reason", "")
+                                                           : run.value("stop_reason", "closed");
+    if (run.contains("manifest_error")) state = "no valid manifest";
+    std::printf("%-40s %10s %10s  %s\n", run.value("name", "").c_str(), fmt(run, "duration_s", "%.1f").c_str(),
+                human_bytes(run.value("bytes", 0.0)).c_str(), state.c_str());
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  std::string socket = "/run/trolleyd/control.sock";
+  if (const char* e = std::getenv("TROLLEY_CONTROL_SOCKET"); e && *e) socket = e;
+  size_t i = 0;
+  for (; i < args.size() && args[i].rfind("--", 0) == 0; ++i) {
+    if (args[i] == "--socket" && i + 1 < args.size()) socket = args[++i];
+    else if (args[i].rfind("--socket=", 0) == 0) socket = args[i].substr(9);
+    else if (args[i] == "--help") {
+      std::fputs(kUsage, stdout);
+      return 0;
+    } else return usage(("unknown option " + args[i]).c_str());
+  }
+  if (i >= args.size()) return usage("missing command");
+  const std::string cmd = args[i++];
+  std::vector<std::string> rest(args.begin() + static_cast<long>(i), args.end());
+  json req{{"cmd", cmd}};
+  bool as_json = false;
+  if (cmd == "status" || cmd == "runs") {
+    for (const auto& a : rest) {
+      if (a == "--json") as_json = true;
+      else return usage(("unknown argument " + a).c_str());
+    }
+  } else if (cmd == "start") {
+    for (size_t k = 0; k < rest.size(); ++k) {
+      if (rest[k] == "--name" && k + 1 < rest.size()) req["name"] = rest[++k];
+      else if (rest[k].rfind("--name=", 0) == 0) req["name"] = rest[k].substr(7);
+      else return usage(("unknown argument " + rest[k]).c_str());
+    }
+    if (req.contains("name") && !trolley::daq::valid_name(req["name"].get<std::string>())) {
+      return usage("invalid run name: allowed are [A-Za-z0-9._-], 1..64 characters, not starting with '.'");
+    }
+  } else if (cmd == "stop") {
+    if (!rest.empty()) return usage("stop takes no arguments");
+  } else if (cmd == "mark") {
+    if (rest.empty()) return usage("mark needs TEXT");
+    std::string text;
+    for (const auto& a : rest) text += (text.empty() ? "" : " ") + a;
+    req["text"] = text;
+  } else {
+    return usage(("unknown command " + cmd).c_str());
+  }
+  json reply;
+  std::string error;
+  // stop drains rings and fsyncs: allow it more time than a status query.
+  if (!trolley::daq::control_request(socket, req, reply, error, cmd == "stop" ? 30000 : 5000)) {
+    std::fprintf(stderr, "trolleyctl: %s: %s\n", socket.c_str(), error.c_str());
+    return 2;
+  }
+  if (!reply.is_object()) {
+    std::fprintf(stderr, "trolleyctl: malformed reply\n");
+    return 2;
+  }
+  if (!reply.value("ok", false)) {
+    std::fprintf(stderr, "trolleyctl: %s: %s\n", cmd.c_str(), reply.value("error", "refused").c_str());
+    if (as_json) std::printf("%s\n", reply.dump(2).c_str());
+    return 1;
+  }
+  if (as_json) {
+    std::printf("%s\n", reply.dump(2).c_str());
+  } else if (cmd == "status") {
+    print_status(reply);
+  } else if (cmd == "runs") {
+    print_runs(reply);
+  } else if (cmd == "start") {
+    std::printf("recording %s\n", reply.value("run", "").c_str());
+  } else if (cmd == "stop") {
+    std::printf("stopped %s: %s s, %s records, %s lost (%s)\n", reply.value("run", "").c_str(),
+                fmt(reply, "duration_s", "%.1f").c_str(), fmt(reply, "records", "%.0f").c_str(),
+                fmt(reply, "lost_records", "%.0f").c_str(), reply.value("reason", "").c_str());
+  } else if (cmd == "mark") {
+    std::printf("marked in %s\n", reply.value("run", "").c_str());
+  }
+  return 0;
+}
