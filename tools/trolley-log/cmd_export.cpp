@@ -1,0 +1,169 @@
+// trolley-log export RUN --type T [--csv|--json] [--source S] [-o FILE]: one record type as a
+// table. CSV columns: host_time_ns, gps_time_ns (empty when unknown), source, sequence, flags,
+// then the payload fields flattened (arrays become name0, name1, ...; e.g. adc: scan_duration_ns,
+// raw0.., volts0..). The columns come from the first record exported; a later record with a
+// different field set fills the known columns and is counted on stderr.
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "daq/log/reader.hpp"
+#include "daq/log/record_json.hpp"
+#include "tools/trolley-log/command.hpp"
+
+namespace trolley::logtool {
+namespace {
+
+constexpr const char* kHelp =
+    "usage: trolley-log export RUN --type T [--csv | --json] [--source S] [-o FILE]\n"
+    "Exports all records of type T (raw adc odometer pps time clock gap marker status config fix,\n"
+    "or a numeric code) of run directory RUN.\n"
+    "  --csv       CSV with a header line (default): host_time_ns,gps_time_ns,source,sequence,\n"
+    "              flags, then the payload fields (adc: scan_duration_ns,raw0..,volts0..)\n"
+    "  --json      JSON lines with the same flattened fields\n"
+    "  --source S  only source S (numeric id or manifest name)\n"
+    "  -o FILE     write to FILE instead of stdout\n"
+    "Exit 0, 1 if the run was damaged (the readable records are still exported), 2 on bad usage.\n";
+
+int export_cmd(const std::vector<std::string>& args) {
+  std::string run, type_arg, source_arg, out_path;
+  bool json = false;
+  for (size_t i = 0; i < args.size(); ++i) {
+    const auto& a = args[i];
+    auto value = [&]() -> std::optional<std::string> {
+      if (i + 1 >= args.size()) {
+        std::fprintf(stderr, "trolley-log export: %s needs a value\n", a.c_str());
+        return std::nullopt;
+      }
+      return args[++i];
+    };
+    if (a == "--help" || a == "-h") {
+      std::fputs(kHelp, stdout);
+      return 0;
+    } else if (a == "--csv") {
+      json = false;
+    } else if (a == "--json") {
+      json = true;
+    } else if (a == "--type" || a == "--source" || a == "-o") {
+      auto v = value();
+      if (!v) return 2;
+      (a == "--type" ? type_arg : a == "--source" ? source_arg : out_path) = *v;
+    } else if (!a.empty() && a[0] == '-') {
+      std::fprintf(stderr, "trolley-log export: unknown option %s\n%s", a.c_str(), kHelp);
+      return 2;
+    } else if (run.empty()) {
+      run = a;
+    } else {
+      std::fprintf(stderr, "trolley-log export: one run directory only\n");
+      return 2;
+    }
+  }
+  if (run.empty() || type_arg.empty()) {
+    std::fputs(kHelp, stderr);
+    return 2;
+  }
+  uint16_t type = 0;
+  if (auto rt = log::type_from_name(type_arg)) {
+    type = static_cast<uint16_t>(*rt);
+  } else {
+    char* end = nullptr;
+    const unsigned long code = std::strtoul(type_arg.c_str(), &end, 10);
+    if (!end || *end || code > 0xFFFF) {
+      std::fprintf(stderr, "trolley-log export: --type: unknown type '%s'\n", type_arg.c_str());
+      return 2;
+    }
+    type = static_cast<uint16_t>(code);
+  }
+  log::RunReader rd;
+  std::string err;
+  if (!rd.open(run, err)) {
+    std::fprintf(stderr, "trolley-log export: %s\n", err.c_str());
+    return 2;
+  }
+  std::optional<uint16_t> source;
+  if (!source_arg.empty()) {
+    char* end = nullptr;
+    const unsigned long id = std::strtoul(source_arg.c_str(), &end, 10);
+    if (end && !*end && id <= 0xFFFF) source = static_cast<uint16_t>(id);
+    for (const auto& si : rd.manifest().sources)
+      if (!source && si.name == source_arg) source = si.id;
+    if (!source) {
+      std::fprintf(stderr, "trolley-log export: --source: no source '%s'\n", source_arg.c_str());
+      return 2;
+    }
+  }
+  FILE* out = stdout;
+  if (!out_path.empty() && !(out = std::fopen(out_path.c_str(), "w"))) {
+    std::fprintf(stderr, "trolley-log export: %s: cannot open for writing\n", out_path.c_str());
+    return 2;
+  }
+  std::vector<std::string> columns;
+  std::map<std::string, size_t> column_index;
+  uint64_t rows = 0, mismatched = 0;
+  log::RecordView v;
+  std::vector<std::pair<std::string, nlohmann::ordered_json>> fields;
+  std::vector<std::string> cells;
+  while (rd.next(v)) {
+    const auto& h = v.header;
+    if (static_cast<uint16_t>(h.type) != type || (source && h.source != *source)) continue;
+    fields.clear();
+    fields.emplace_back("host_time_ns", h.host_time.ns());
+    fields.emplace_back("gps_time_ns", h.gps_time_ns == kUnknownTimeNs ? nlohmann::ordered_json(nullptr)
+                                                                      : nlohmann::ordered_json(h.gps_time_ns));
+    fields.emplace_back("source", h.source);
+    fields.emplace_back("sequence", h.sequence);
+    fields.emplace_back("flags", h.flags);
+    log::flatten_json(log::payload_to_json(h.type, v.payload), "", fields);
+    if (json) {
+      nlohmann::ordered_json j;
+      for (auto& [k, val] : fields) j[k] = val;
+      std::fprintf(out, "%s\n", j.dump().c_str());
+      ++rows;
+      continue;
+    }
+    if (columns.empty()) {
+      for (const auto& f : fields) {
+        column_index[f.first] = columns.size();
+        columns.push_back(f.first);
+      }
+      for (size_t c = 0; c < columns.size(); ++c)
+        std::fprintf(out, "%s%s", c ? "," : "", log::csv_field(columns[c]).c_str());
+      std::fputc('\n', out);
+    }
+    cells.assign(columns.size(), std::string());
+    bool mismatch = fields.size() != columns.size();
+    for (const auto& [k, val] : fields) {
+      const auto it = column_index.find(k);
+      if (it == column_index.end()) {
+        mismatch = true;
+        continue;
+      }
+      cells[it->second] = log::csv_value(val);
+    }
+    if (mismatch) ++mismatched;
+    for (size_t c = 0; c < cells.size(); ++c) std::fprintf(out, "%s%s", c ? "," : "", cells[c].c_str());
+    std::fputc('\n', out);
+    ++rows;
+  }
+  if (out != stdout) std::fclose(out);
+  if (mismatched)
+    std::fprintf(stderr, "trolley-log export: %llu record(s) had a different field set than the first (columns kept)\n",
+                 static_cast<unsigned long long>(mismatched));
+  const auto st = rd.stats();
+  std::fprintf(stderr, "trolley-log export: %llu %s record(s)\n", static_cast<unsigned long long>(rows),
+               std::string(log::type_name(static_cast<log::RecordType>(type))).c_str());
+  if (!st.clean()) {
+    std::fprintf(stderr, "trolley-log export: the run is damaged (%llu corrupt spans, %llu truncated bytes); see verify\n",
+                 static_cast<unsigned long long>(st.corrupt_spans), static_cast<unsigned long long>(st.truncated_tail_bytes));
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace
+}  // namespace trolley::logtool
+
+TROLLEY_LOG_COMMAND("export", "export one record type as CSV (--csv) or JSON lines (--json)", trolley::logtool::export_cmd);
