@@ -1,1 +1,1 @@
-list(APPEND TROLLEY_LOG_DEPS trolley::nmea)
+list(APPEND TROLLEY_LOG_DEPS trolley::nmea_codec)
