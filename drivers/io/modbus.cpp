@@ -2,6 +2,8 @@
 
 #include <modbus/modbus.h>
 
+#include <unistd.h>
+
 #include <cerrno>
 
 namespace trolley::io {
@@ -119,8 +121,22 @@ ModbusResult ModbusClient::read_registers(uint8_t function_code, uint16_t addres
       r.status = ModbusStatus::Disconnected;  // ECONNRESET, EPIPE, EBADF, EIO, ...
       return r;
     }
-    // A late answer to this request must not be taken for the answer to the retry.
-    modbus_flush(ctx_);
+    // A late answer to this request must not be taken for the answer to the next one. Over TCP
+    // a flush cannot catch answers still in flight (they then fail the transaction-id check of
+    // every later request), so the connection is renewed; over RTU the line is left to go quiet
+    // for one byte timeout and the input is flushed.
+    if (config_.transport == ModbusConfig::Transport::Tcp) {
+      modbus_close(ctx_);
+      if (modbus_connect(ctx_) != 0) {
+        r.status = ModbusStatus::Disconnected;
+        r.error += std::string("; reconnect: ") + modbus_strerror(errno);
+        return r;
+      }
+    } else {
+      const int64_t us = config_.byte_timeout.ns() / 1000;
+      if (us > 0) ::usleep(static_cast<useconds_t>(us));
+      modbus_flush(ctx_);
+    }
   }
   return r;
 }

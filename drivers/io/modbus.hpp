@@ -66,7 +66,9 @@ class ModbusClient {
   bool is_connected() const { return ctx_ != nullptr; }
 
   /// Reads `out.size()` registers starting at `address` with function code 3 (holding) or 4
-  /// (input). Retries timeouts and garbled answers `retries` times (flushing stale bytes first).
+  /// (input). Retries timeouts and garbled answers `retries` times. After any timeout or
+  /// garbled answer the TCP connection is renewed (stale answers in flight would otherwise
+  /// fail later requests' transaction-id check); RTU waits one byte timeout and flushes.
   ModbusResult read_registers(uint8_t function_code, uint16_t address, std::span<uint16_t> out);
 
   std::string describe() const;

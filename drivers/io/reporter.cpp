@@ -47,9 +47,11 @@ void DeviceReporter::error(const std::string& text, bool decode_error) {
   const bool first = !failing_;
   failing_ = true;
   if (status_.state == "connected") status_.state = "error";
-  if (!first && have_error_record_ && now - last_error_record_ < min_interval_) return;
+  const std::string kind = text.substr(0, text.find(':'));
+  if (!first && have_error_record_ && kind == last_error_kind_ && now - last_error_record_ < min_interval_) return;
   have_error_record_ = true;
   last_error_record_ = now;
+  last_error_kind_ = kind;
   emit_locked(log::DeviceState::Error, text);
 }
 

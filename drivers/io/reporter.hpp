@@ -4,8 +4,10 @@
 //   * every error is counted (status().errors, DeviceStatus::error_count);
 //   * a state change (connected, disconnected, first error after a good period) is always
 //     recorded;
-//   * while errors repeat, at most one Error record per `min_interval` (default 1 s) carries the
-//     running count and the latest reason, so a dead 1 kHz device costs 1 record/s, not 1000;
+//   * while errors of one kind repeat (kind = the text before the first ':', e.g. "timeout"), at
+//     most one Error record per `min_interval` (default 1 s) carries the running count and the
+//     latest reason, so a dead 1 kHz device costs 1 record/s, not 1000; a new kind is recorded
+//     at once;
 //   * the first success after errors records a Connected "recovered" record.
 #include <cstdint>
 #include <mutex>
@@ -50,6 +52,7 @@ class DeviceReporter {
   bool failing_ = false;
   HostTime last_error_record_;
   bool have_error_record_ = false;
+  std::string last_error_kind_;
   std::vector<std::byte> scratch_;
 };
 
