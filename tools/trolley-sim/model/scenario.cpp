@@ -140,7 +140,8 @@ class Reader {
   void finish() const {
     for (const auto& [k, v] : t_) {
       const std::string key(k.str());
-      if (!used_.count(key)) fail(v, key, "unknown key");
+      if (!used_.count(key)) throw ParseError{where(origin_, k.source()) + ": " + full(key) + ": unknown key"};
+      (void)v;
     }
   }
   const toml::table& raw() const { return t_; }
