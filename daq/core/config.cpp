@@ -9,6 +9,8 @@
 #include <sstream>
 #include <toml++/toml.h>
 
+#include "timing/utc.hpp"
+
 namespace trolley::daq {
 namespace {
 
@@ -185,6 +187,7 @@ std::vector<AdcChannelConfig> default_adc_channels() {
     AdcChannelConfig c;
     c.name = names[i];
     c.address = i;
+    c.iio_channel = "in_voltage" + std::to_string(i);
     v.push_back(c);
   }
   return v;
@@ -218,6 +221,10 @@ void read_channels(TableReader& r, SensorConfig& s, const std::string& file,
     if (!c.name.empty() && !valid_name(c.name)) cr.error("name", "must match [A-Za-z0-9._-]{1,64}");
     if (!names.insert(c.name).second) cr.error("name", "duplicate channel name");
     cr.integer("address", c.address, 0, 65535);
+    if (!modbus) {
+      c.iio_channel = "in_voltage" + std::to_string(i);
+      cr.str("iio_channel", c.iio_channel);
+    }
     if (modbus) {
       cr.integer("function", c.function, 3, 4);
       cr.number("raw_min", c.raw_min, -2147483648.0, 4294967295.0);
@@ -279,16 +286,17 @@ void read_sensor(const toml::table& t, size_t index, Config& cfg, const std::str
       r.boolean("high_word_first", s.high_word_first);
     } else if (s.kind == "odometer-counter") {
       s.transport.kind = Transport::Kind::Counter;
-      if (const toml::node* n = r.take("devices")) {
+      r.str("device", s.transport.counter_device, true);
+      if (const toml::node* n = r.take("count_ids")) {
         const toml::array* a = n->as_array();
-        if (!a || a->size() != 2) r.error("devices", "must be an array of two paths (left, right)");
+        s.transport.counter_ids.clear();
+        if (!a || a->size() != 2) r.error("count_ids", "must be two count indices [left, right]");
         else
           for (const auto& e : *a) {
-            if (auto v = e.value<std::string>()) s.transport.counter_devices.push_back(*v);
-            else r.error("devices", "must hold strings");
+            auto v = e.value<int64_t>();
+            if (!v || *v < 0 || *v > 255) r.error("count_ids", "indices must be integers 0..255");
+            else s.transport.counter_ids.push_back(static_cast<int>(*v));
           }
-      } else {
-        r.error("devices", "missing (required)");
       }
     } else {
       s.transport.kind = Transport::Kind::Gpio;
@@ -395,6 +403,13 @@ std::optional<Config> parse_config(std::string_view text, const std::string& fil
     r.duration("pair_window_max_ms", cfg.timing.pair_max, 1e-3, 1, 999);
     if (cfg.timing.pair_min >= cfg.timing.pair_max) r.error("pair_window_max_ms", "must be greater than pair_window_min_ms");
     r.integer("leap_seconds", cfg.timing.leap_seconds, -1, 100);
+    if (cfg.timing.leap_seconds >= 0) {
+      const int table = timing::gps_minus_utc_at_utc(unix_now().ns() / 1'000'000'000 - 315964800);  // utc_count: since 1980-01-06
+      if (table != cfg.timing.leap_seconds) {
+        r.error("leap_seconds", "GPS-UTC " + std::to_string(cfg.timing.leap_seconds) + " s disagrees with the built-in table (" +
+                                    std::to_string(table) + " s today); update the software or remove the key");
+      }
+    }
     r.integer("rt_priority", cfg.timing.rt_priority, 0, 99);
     r.integer("cpu", cfg.timing.cpu, -1, 1023);
     r.finish();

@@ -40,7 +40,8 @@ struct Transport {
   Duration response_timeout = Duration::from_ms(100);  ///< Modbus reply timeout per request
   int retries = 1;               ///< Modbus retries per poll before it counts as failed
   std::string iio_device;        ///< Iio: sysfs device dir or name, e.g. iio:device0
-  std::vector<std::string> counter_devices;  ///< Counter: /dev/counterN per wheel (left, right)
+  std::string counter_device;    ///< Counter: /dev/counterN holding both wheels' counts
+  std::vector<int> counter_ids = {0, 1};  ///< Counter: countN of the left and right wheel
   std::string gpio_chip;         ///< Gpio: e.g. gpiochip0
   std::vector<int> gpio_lines;   ///< Gpio: A,B line offsets, left wheel then right wheel
 };
@@ -53,6 +54,7 @@ struct AdcChannelConfig {
   int function = 4;              ///< Modbus function code 3 (holding) or 4 (input)
   double raw_min = 0, raw_max = 65535;   ///< converter counts at volts_min / volts_max
   double volts_min = -5.0, volts_max = 5.0;
+  std::string iio_channel;       ///< IIO: sysfs channel name, e.g. in_voltage0 (default in_voltage<index>)
 };
 
 /// One `[[sensor]]` table.
@@ -84,7 +86,10 @@ struct TimingConfig {
   bool pps_clear_edge = false;   ///< use the clear edge instead of the assert edge
   Duration pair_min = Duration::from_ms(20);    ///< pulse -> message delay window
   Duration pair_max = Duration::from_ms(900);
-  int leap_seconds = -1;         ///< GPS-UTC override; -1 = from the built-in table
+  /// Expected GPS-UTC in seconds; -1 = take the built-in table. When set, start-up fails if the
+  /// table (timing/utc.hpp) disagrees for today, i.e. when a leap second was announced that
+  /// this build does not know: the operator's statement is checked, never silently overridden.
+  int leap_seconds = -1;
   int rt_priority = 0;
   int cpu = -1;
 };

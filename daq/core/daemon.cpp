@@ -163,7 +163,7 @@ bool Daemon::open(std::string& error) {
     slot->proxy = std::make_unique<ProxySink>(
         [this, name, ts](log::RecordType t, HostTime h, std::span<const std::byte> p) { tap(name, ts, t, h, p); });
     slot->proxy->set_extra_flags(extra);
-    slot->driver = make_driver(sc, *slot->proxy, error);
+    slot->driver = make_driver(sc, slot->source, *slot->proxy, error);
     if (!slot->driver) return false;
     slots_.push_back(std::move(slot));
   }

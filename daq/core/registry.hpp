@@ -17,7 +17,8 @@ bool driver_available(const std::string& kind);
 
 /// Builds the driver for `sensor`; nullptr with `error` ("sensor gps0 (nmea-gps): reason").
 /// The sink must outlive the driver.
-std::unique_ptr<drivers::Driver> make_driver(const SensorConfig& sensor, log::RecordSink& sink,
+/// `source` is the sensor's source id (the NMEA driver names itself in TimeMessage records).
+std::unique_ptr<drivers::Driver> make_driver(const SensorConfig& sensor, uint16_t source, log::RecordSink& sink,
                                              std::string& error);
 
 }  // namespace trolley::daq

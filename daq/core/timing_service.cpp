@@ -4,6 +4,7 @@
 
 #include "daq/core/journal.hpp"
 #include "daq/core/system.hpp"
+#include "timing/clock_model.hpp"
 #include "timing/pps.hpp"
 #include "timing/pps_gpio.hpp"
 #include "timing/pps_kernel.hpp"
@@ -12,19 +13,27 @@
 namespace trolley::daq {
 
 struct TimingService::Impl {
+  explicit Impl(const timing::ClockModelConfig& c) : clock(c) {}
+  timing::ClockDiscipline clock;         // thread-safe itself; to_gps() lock-free
   std::unique_ptr<timing::PpsSource> pps;
-  mutable std::mutex mu;                 // guards the queue and the status snapshot
-  std::deque<std::pair<HostTime, log::TimeMessage>> messages;
-  uint64_t messages_dropped = 0;
+  mutable std::mutex mu;                 // guards the counters below
+  uint64_t messages = 0;
+  uint64_t updates = 0;
   std::string rt_warning;
   uint64_t pulses = 0;
   HostTime last_pulse;
   std::string last_error;
+  std::string last_state;
   std::vector<std::byte> scratch;
 };
 
 TimingService::TimingService(const TimingConfig& cfg, ProxySink& pps_sink, ProxySink& daemon_sink)
-    : cfg_(cfg), pps_sink_(pps_sink), daemon_sink_(daemon_sink), impl_(std::make_unique<Impl>()) {
+    : cfg_(cfg), pps_sink_(pps_sink), daemon_sink_(daemon_sink), impl_([&] {
+        timing::ClockModelConfig c;
+        c.pairing.window_min = cfg.pair_min;
+        c.pairing.window_max = cfg.pair_max;
+        return std::make_unique<Impl>(c);
+      }()) {
   impl_->scratch.reserve(256);
 }
 
@@ -72,13 +81,9 @@ void TimingService::stop() {
 }
 
 void TimingService::on_time_message(HostTime arrival, const log::TimeMessage& msg) {
+  impl_->clock.on_time_message(arrival, msg.reported, static_cast<timing::TimeMessageKind>(msg.kind));
   std::lock_guard lock(impl_->mu);
-  // 1 Hz per receiver; a thread that stalls for a minute must not grow memory without bound.
-  if (impl_->messages.size() >= 64) {
-    impl_->messages.pop_front();
-    ++impl_->messages_dropped;
-  }
-  impl_->messages.emplace_back(arrival, msg);
+  ++impl_->messages;
 }
 
 void TimingService::run(std::stop_token st) {
@@ -87,9 +92,9 @@ void TimingService::run(std::stop_token st) {
     std::lock_guard lock(impl_->mu);
     impl_->rt_warning = w;
   }
-  std::vector<std::pair<HostTime, log::TimeMessage>> batch;
-  batch.reserve(64);
   auto& buf = impl_->scratch;
+  // The discipline models the on-time (assert) edge only; with pps_clear_edge the clear edges
+  // are fed to it as the on-time edge instead. Both edges are logged as they came.
   while (!st.stop_requested()) {
     std::optional<timing::PpsEdge> edge;
     if (impl_->pps) {
@@ -107,6 +112,9 @@ void TimingService::run(std::stop_token st) {
       buf.clear();
       ev.encode(buf);
       pps_sink_.push(log::RecordType::PpsEvent, edge->t_host, buf);
+      timing::PpsEdge used = *edge;
+      if (cfg_.pps_clear_edge) used.assert_edge = !edge->assert_edge;
+      impl_->clock.on_pps(used);
       std::lock_guard lock(impl_->mu);
       ++impl_->pulses;
       impl_->last_pulse = edge->t_host;
@@ -117,21 +125,47 @@ void TimingService::run(std::stop_token st) {
         journal().log_limited("pps.error", Priority::Warning, "pps: " + impl_->last_error);
       }
     }
-    batch.clear();
-    {
-      std::lock_guard lock(impl_->mu);
-      while (!impl_->messages.empty()) {
-        batch.push_back(impl_->messages.front());
-        impl_->messages.pop_front();
+    const HostTime now = host_now();
+    if (auto u = impl_->clock.poll(now)) {
+      log::ClockModelState m;
+      m.state = static_cast<log::ClockState>(u->state);
+      m.ref_host = u->ref_host;
+      m.ref_gps = u->ref_gps;
+      m.drift_ppm = u->drift_ppm;
+      m.error_bound = u->error_bound;
+      m.jitter_rms_ns = u->jitter_rms_ns;
+      m.pulses_used = u->pulses_used;
+      m.step = u->step ? 1 : 0;
+      buf.clear();
+      m.encode(buf);
+      daemon_sink_.push(log::RecordType::ClockModel, now, buf);
+      std::string prev;
+      {
+        std::lock_guard lock(impl_->mu);
+        ++impl_->updates;
+        prev = impl_->last_state;
+        impl_->last_state = timing::clock_state_name(u->state);
       }
+      if (prev != timing::clock_state_name(u->state)) {
+        journal().log(Priority::Notice, std::string("clock: ") + (prev.empty() ? "free" : prev) + " -> " +
+                                            timing::clock_state_name(u->state));
+      }
+      if (u->step) journal().log(Priority::Warning, "clock: time step beyond the previous error bound");
     }
-    (void)daemon_sink_;
   }
 }
 
-int64_t TimingService::gps_ns(HostTime, uint32_t&) const { return kUnknownTimeNs; }
+int64_t TimingService::gps_ns(HostTime t, uint32_t& flags) const {
+  const timing::Stamp s = impl_->clock.to_gps(t);
+  if (!s.known()) return kUnknownTimeNs;
+  if (s.state == timing::ClockState::Coarse) flags |= log::kFlagGpsTimeCoarse;
+  if (s.state == timing::ClockState::Holdover) flags |= log::kFlagGpsTimeHoldover;
+  return s.gps.ns();
+}
 
-std::string TimingService::state_name() const { return "free"; }
+std::string TimingService::state_name() const {
+  return timing::clock_state_name(impl_->clock.status(host_now()).state);
+}
 
 std::string TimingService::rt_warning() const {
   std::lock_guard lock(impl_->mu);
@@ -139,13 +173,27 @@ std::string TimingService::rt_warning() const {
 }
 
 nlohmann::json TimingService::status() const {
-  std::lock_guard lock(impl_->mu);
+  const HostTime now = host_now();
+  const timing::ClockStatus cs = impl_->clock.status(now);
   nlohmann::json j;
-  j["state"] = "free";
+  j["state"] = timing::clock_state_name(cs.state);
   j["pps_source"] = cfg_.pps;
+  j["jitter_ns"] = cs.jitter_rms_ns;
+  j["drift_ppm"] = cs.drift_ppm;
+  j["drift_sigma_ppm"] = cs.drift_sigma_ppm;
+  j["error_bound_ns"] = cs.error_bound_now.ns();
+  j["last_pulse_age_s"] = cs.last_pulse_age ? nlohmann::json(cs.last_pulse_age->seconds()) : nlohmann::json(nullptr);
+  j["pulses_accepted"] = cs.accepted;
+  j["rejected_hard"] = cs.rejected_hard;
+  j["rejected_mad"] = cs.rejected_mad;
+  j["steps"] = cs.steps;
+  j["window_pulses"] = cs.window_pulses;
+  j["paired"] = cs.pairing.paired;
+  j["pairing_rejected"] = cs.pairing.rejected_total();
+  std::lock_guard lock(impl_->mu);
   j["pulses"] = impl_->pulses;
-  j["last_pulse_age_s"] = impl_->pulses ? nlohmann::json((host_now() - impl_->last_pulse).seconds()) : nlohmann::json(nullptr);
-  j["time_messages_dropped"] = impl_->messages_dropped;
+  j["time_messages"] = impl_->messages;
+  j["model_updates"] = impl_->updates;
   if (impl_->pps) {
     const auto& s = impl_->pps->stats();
     j["pps_missed"] = s.missed_edges;

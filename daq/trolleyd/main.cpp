@@ -7,6 +7,7 @@
 #include "daq/core/config.hpp"
 #include "daq/core/daemon.hpp"
 #include "daq/core/journal.hpp"
+#include "daq/core/registry.hpp"
 #include "trolley/version.hpp"
 
 namespace {
@@ -56,6 +57,15 @@ int main(int argc, char** argv) {
     auto cfg = load_config(check, errors);
     for (const auto& e : errors) std::fprintf(stderr, "%s\n", e.c_str());
     if (!cfg) return 1;
+    bool ok = true;
+    for (size_t k = 0; k < cfg->sensors.size(); ++k) {
+      if (!driver_available(cfg->sensors[k].kind)) {
+        std::fprintf(stderr, "%s:%d: sensor[%zu].kind: no %s driver in this build\n", check.c_str(),
+                     cfg->sensors[k].line, k, cfg->sensors[k].kind.c_str());
+        ok = false;
+      }
+    }
+    if (!ok) return 1;
     std::printf("%s: valid (%zu sensors)\n", check.c_str(), cfg->sensors.size());
     return 0;
   }
