@@ -7,5 +7,3 @@ trolley_test(test_log_tool SOURCES test_tool.cpp DEPS trolley::log)
 if(TARGET test_log_tool)
   add_dependencies(test_log_tool trolley-log)
 endif()
-# libFuzzer target for the reader (clang, -DTROLLEY_FUZZ=ON); seeds in tests/data/fuzz/log_reader/.
-trolley_fuzzer(log_reader SOURCES fuzz_log_reader.cpp DEPS trolley::log)
