@@ -13,6 +13,9 @@
 #include <nlohmann/json.hpp>
 
 #include "daq/log/reader.hpp"
+#include "drivers/nmea/epoch.hpp"
+#include "drivers/nmea/framer.hpp"
+#include "drivers/nmea/sentences.hpp"
 #include "timing/offline.hpp"
 #include "timing/utc.hpp"
 #include "tools/trolley-log/command.hpp"
@@ -30,7 +33,41 @@ struct RunTiming {
   uint16_t pps_source = 0, gps_source = 0;
   std::vector<log::ClockModelState> live_updates;
   log::ReadStats read;
+  bool messages_from_raw = false;  ///< time messages decoded again from raw NMEA bytes
 };
+
+namespace {
+/// Re-decodes the raw NMEA of one receiver into time messages, each stamped with the arrival of
+/// its first character (record host time + index x character time), as the NMEA driver does live.
+struct RawNmeaTimes {
+  nmea::Framer framer;
+  nmea::EpochAssembler epochs;
+  Duration char_time;
+  struct Start {
+    uint64_t offset = 0;
+    HostTime time;
+  } cur, prev;
+  RawNmeaTimes(uint16_t source, std::optional<GpsTime> reference, Duration ct)
+      : epochs(nmea::EpochAssembler::Config{source, reference}), char_time(ct) {}
+  template <class Out>
+  void feed(HostTime first_byte, std::span<const std::byte> data, Out&& out) {
+    for (size_t i = 0; i < data.size(); ++i) {
+      const auto c = static_cast<unsigned char>(data[i]);
+      if (c == '$' || c == '!') {
+        prev = cur;
+        cur = {framer.offset(), first_byte + char_time * static_cast<int64_t>(i)};
+      }
+      if (!framer.push(c)) continue;
+      const auto& f = framer.frame();
+      if (!f.trusted()) continue;
+      const HostTime arrival = f.offset == cur.offset ? cur.time : f.offset == prev.offset ? prev.time : first_byte;
+      const auto d = nmea::decode(f.text);
+      if (!d.ok() || !d.supported()) continue;
+      if (auto tm = epochs.time_message(d.message)) out(arrival, *tm);
+    }
+  }
+};
+}  // namespace
 
 bool load_run_timing(const std::string& run, RunTiming& out, std::string& error,
                      std::optional<uint16_t> want_pps = std::nullopt, std::optional<uint16_t> want_gps = std::nullopt) {
@@ -45,10 +82,30 @@ bool load_run_timing(const std::string& run, RunTiming& out, std::string& error,
     timing::TimeMessageIn m;
   };
   std::vector<P> pulses;
-  std::vector<M> msgs;
+  std::vector<M> msgs, raw_msgs;
+  // NMEA receivers of the manifest, for re-decoding raw bytes.
+  std::map<uint16_t, std::unique_ptr<RawNmeaTimes>> raw;
+  std::optional<GpsTime> reference;
+  if (rd.manifest_ok() && rd.manifest().start_unix.ns() != 0) reference = timing::gps_from_unix(rd.manifest().start_unix);
+  for (const auto& si : rd.manifest().sources) {
+    if (si.kind.rfind("nmea", 0) != 0) continue;
+    int64_t baud = 9600;
+    if (si.details.is_object() && si.details.contains("baud") && si.details["baud"].is_number_integer())
+      baud = si.details["baud"].get<int64_t>();
+    if (baud <= 0) baud = 9600;
+    raw[si.id] = std::make_unique<RawNmeaTimes>(si.id, reference, Duration::from_ns(10 * 1000000000LL / baud));
+  }
   log::RecordView v;
   while (rd.next(v)) {
     const auto& h = v.header;
+    if (h.type == log::RecordType::RawBytes) {
+      const auto it = raw.find(h.source);
+      if (it != raw.end())
+        it->second->feed(h.host_time, v.payload, [&](HostTime arrival, const log::TimeMessage& m) {
+          raw_msgs.push_back({h.source, {arrival, m.reported, static_cast<timing::TimeMessageKind>(m.kind)}});
+        });
+      continue;
+    }
     if (h.type == log::RecordType::PpsEvent) {
       log::PpsEvent e;
       if (!log::PpsEvent::decode(v.payload, e)) continue;
@@ -70,6 +127,11 @@ bool load_run_timing(const std::string& run, RunTiming& out, std::string& error,
     }
   }
   out.read = rd.stats();
+  if (msgs.empty() && !raw_msgs.empty()) {
+    out.messages_from_raw = true;
+    msgs = std::move(raw_msgs);
+    for (const auto& m : msgs) ++out.msgs_per_source[m.src];
+  }
   auto pick = [](const std::map<uint16_t, uint64_t>& m, std::optional<uint16_t> want) {
     if (want) return *want;
     uint16_t best = 0;
@@ -211,7 +273,8 @@ int timing_cmd(const std::vector<std::string>& args) {
     j["run"] = run;
     j["pps"] = {{"source", rt.pps_source}, {"assert_edges", sm.pulses}, {"clear_edges", rt.clear_edges},
                 {"sources", rt.pps_per_source.size()}};
-    j["time_messages"] = {{"source", rt.gps_source}, {"count", sm.messages}, {"sources", rt.msgs_per_source.size()}};
+    j["time_messages"] = {{"source", rt.gps_source}, {"count", sm.messages}, {"sources", rt.msgs_per_source.size()},
+                          {"from_raw_nmea", rt.messages_from_raw}};
     nlohmann::ordered_json rej;
     for (size_t k = 1; k < ps.rejected.size(); ++k)
       rej[timing::pair_reject_name(static_cast<timing::PairReject>(k))] = ps.rejected[k];
@@ -247,7 +310,8 @@ int timing_cmd(const std::vector<std::string>& args) {
     std::printf("pps: %llu assert edges (%llu clear) from source %u%s\n", static_cast<unsigned long long>(sm.pulses),
                 static_cast<unsigned long long>(rt.clear_edges), rt.pps_source,
                 rt.pps_per_source.size() > 1 ? " (other PPS sources ignored; --pps-source)" : "");
-    std::printf("time messages: %llu from source %u%s\n", static_cast<unsigned long long>(sm.messages), rt.gps_source,
+    std::printf("time messages: %llu from source %u%s%s\n", static_cast<unsigned long long>(sm.messages), rt.gps_source,
+                rt.messages_from_raw ? " (decoded again from raw NMEA: the log has no time-message records)" : "",
                 rt.msgs_per_source.size() > 1 ? " (other receivers ignored; --gps-source)" : "");
     std::printf("pairing: %llu paired, %llu confirmations, %llu seconds without pair, %llu second steps\n",
                 static_cast<unsigned long long>(ps.paired), static_cast<unsigned long long>(ps.confirmations),
@@ -275,9 +339,9 @@ int timing_cmd(const std::vector<std::string>& args) {
       if (a.value_ns != 0) std::printf("  %.0f ns", a.value_ns);
       std::printf("\n");
     }
-    std::printf("live model: %zu updates,", rt.live_updates.size());
-    for (const auto& [k, c] : live_states) std::printf(" %s %llu", k.c_str(), static_cast<unsigned long long>(c));
-    std::printf(", %llu step(s)\n", static_cast<unsigned long long>(live_steps));
+    std::printf("live model: %zu updates", rt.live_updates.size());
+    for (const auto& [k, c] : live_states) std::printf(", %s %llu", k.c_str(), static_cast<unsigned long long>(c));
+    std::printf("; %llu step(s)\n", static_cast<unsigned long long>(live_steps));
     std::printf("records: %llu, re-timed %llu (mean bound %.0f ns); live GPS time on %llu; live - offline over %llu: "
                 "RMS %.0f ns, max %.0f ns\n",
                 static_cast<unsigned long long>(records), static_cast<unsigned long long>(retimed),
