@@ -1,8 +1,8 @@
 #include "processing/pipeline/load.hpp"
 
 #include <cmath>
-#include <cstdio>
 
+#include "drivers/nmea/epoch.hpp"
 #include "drivers/nmea/framer.hpp"
 #include "drivers/nmea/sentences.hpp"
 #include "timing/utc.hpp"
@@ -10,50 +10,46 @@
 namespace trolley::pipeline {
 namespace {
 
-std::optional<GpsTime> to_gps(const nmea::TimeOfDay& t, const nmea::Date& d) {
-  timing::UtcDateTime u;
-  u.year = d.year;
-  u.month = d.month;
-  u.day = d.day;
-  u.hour = t.hour;
-  u.minute = t.minute;
-  u.second_ns = t.second_ns;
-  return timing::gps_from_utc(u);
-}
-
-// Turns a raw NMEA byte stream of one source into epochs and time messages. Sentences that
-// carry only a time of day take their date from the last full date seen (RMC, ZDA, PJK, GGK),
-// or from the run's start time before any.
+// Turns the raw NMEA byte stream of one source into epochs and time messages with the
+// driver's own epoch logic (drivers/nmea/epoch.hpp), so offline and live decode alike. Each
+// sentence's arrival is its chunk's first-byte time plus its offset in the chunk x the
+// character time of the line.
 class NmeaAssembler {
  public:
-  NmeaAssembler(RawRun& run, double char_time_ns) : run_(run), char_ns_(char_time_ns) {
-    if (run.manifest_ok && run.manifest.start_unix.ns() != 0)
-      reference_ = timing::gps_from_unix(run.manifest.start_unix);
-  }
+  NmeaAssembler(RawRun& run, uint16_t source, double char_time_ns)
+      : run_(run), char_ns_(char_time_ns), epochs_(config(run, source)) {}
 
   void feed(HostTime chunk_first_byte, std::span<const std::byte> bytes) {
     const uint64_t chunk_offset = framer_.offset();
     for (size_t i = 0; i < bytes.size(); ++i) {
       if (framer_.push(bytes[i])) {
         const auto& f = framer_.frame();
-        const double rel = static_cast<double>(static_cast<int64_t>(f.offset) - static_cast<int64_t>(chunk_offset));
         // A sentence that began in an earlier chunk keeps that chunk's back-dated start.
-        const HostTime start = f.offset >= chunk_offset
-                                   ? chunk_first_byte + Duration::from_ns(std::llround(rel * char_ns_))
-                                   : pending_start_;
+        const HostTime start =
+            f.offset >= chunk_offset
+                ? chunk_first_byte + Duration::from_ns(std::llround(static_cast<double>(f.offset - chunk_offset) * char_ns_))
+                : pending_start_;
         on_frame(f, start);
       }
     }
-    if (framer_.in_sentence() && pending_start_.ns() == 0) pending_start_ = chunk_first_byte;
-    if (!framer_.in_sentence()) pending_start_ = HostTime{};
+    if (framer_.in_sentence() && !pending_) pending_start_ = chunk_first_byte, pending_ = true;
+    if (!framer_.in_sentence()) pending_ = false;
   }
 
   void finish() {
     if (framer_.finish()) on_frame(framer_.frame(), pending_start_);
-    flush();
+    if (epochs_.flush()) take_fix();
   }
 
  private:
+  static nmea::EpochAssembler::Config config(const RawRun& run, uint16_t source) {
+    nmea::EpochAssembler::Config c;
+    c.gps_source = source;
+    // Date time-of-day-only sentences by the run's start, not by the office clock.
+    if (run.manifest_ok && run.manifest.start_unix.ns() != 0) c.reference = timing::gps_from_unix(run.manifest.start_unix);
+    return c;
+  }
+
   void on_frame(const nmea::Frame& f, HostTime start) {
     auto& c = run_.nmea;
     ++c.sentences;
@@ -70,90 +66,38 @@ class NmeaAssembler {
       ++c.unsupported;
       return;
     }
-    if (auto date = nmea::message_date(d.message)) last_date_ = *date;
-    const auto tod = nmea::message_time(d.message);
-    if (!tod) return;
-    std::optional<GpsTime> t;
-    if (auto date = nmea::message_date(d.message)) t = to_gps(*tod, *date);
-    else if (last_date_) {
-      t = to_gps(*tod, *last_date_);
-      // Midnight: a time of day far behind the last epoch belongs to the next day.
-      if (t && cur_ && (*t - cur_->epoch) < Duration::from_s(-43200)) t = *t + Duration::from_s(86400);
-    } else if (reference_) {
-      // Only the hhmmss field is needed; rebuild it from the decoded time of day.
-      char buf[32];
-      std::snprintf(buf, sizeof buf, "%02u%02u%02lld.%09lld", unsigned(tod->hour), unsigned(tod->minute),
-                    static_cast<long long>(tod->second_ns / 1000000000), static_cast<long long>(tod->second_ns % 1000000000));
-      t = timing::gps_from_time_of_day(buf, *reference_);
-      if (t) ++run_.nmea.epochs_without_date;
-    }
-    if (!t) {
-      ++c.decode_errors;
-      return;
-    }
-    if (!cur_ || cur_->epoch != *t) {
-      flush();
-      cur_ = GnssEpoch{};
-      cur_->epoch = *t;
-      cur_->arrival = start;
-    }
-    GnssEpoch& e = *cur_;
-    log::TimeMessageKind kind = log::TimeMessageKind::Other;
-    if (const auto* g = std::get_if<nmea::Gga>(&d.message)) {
-      kind = log::TimeMessageKind::Gga;
-      if (g->fix_valid()) {
-        e.lat_deg = *g->lat_deg;
-        e.lon_deg = *g->lon_deg;
-      }
-      e.quality = g->quality.value_or(0);
-      e.satellites = g->satellites.value_or(0);
-      e.hdop = g->hdop.value_or(NAN);
-      e.alt_msl_m = g->alt_msl_m.value_or(NAN);
-      e.geoid_sep_m = g->geoid_sep_m.value_or(NAN);
-      if (g->alt_msl_m) e.h_ellipsoid_m = *g->alt_msl_m + g->geoid_sep_m.value_or(0.0);
-    } else if (const auto* s = std::get_if<nmea::Gst>(&d.message)) {
-      e.sigma_lat_m = s->sigma_lat_m.value_or(NAN);
-      e.sigma_lon_m = s->sigma_lon_m.value_or(NAN);
-      e.sigma_alt_m = s->sigma_alt_m.value_or(NAN);
-    } else if (const auto* p = std::get_if<nmea::Pjk>(&d.message)) {
-      kind = log::TimeMessageKind::Pjk;
-      if (p->fix_valid()) {
-        e.grid_north_m = *p->grid_north_m;
-        e.grid_east_m = *p->grid_east_m;
-        e.grid_height_m = p->height_m.value_or(NAN);
-        e.grid_height_is_ellipsoidal = p->height_kind.value_or(nmea::TrimbleHeight::Ellipsoidal) ==
-                                       nmea::TrimbleHeight::Ellipsoidal;
-      }
-    } else if (std::holds_alternative<nmea::Rmc>(d.message)) {
-      kind = log::TimeMessageKind::Rmc;
-    } else if (std::holds_alternative<nmea::Zda>(d.message)) {
-      kind = log::TimeMessageKind::Zda;
-    } else if (const auto* k = std::get_if<nmea::Ggk>(&d.message)) {
-      kind = log::TimeMessageKind::Ggk;
-      if (std::isnan(e.lat_deg) && k->fix_valid()) {
-        e.lat_deg = *k->lat_deg;
-        e.lon_deg = *k->lon_deg;
-        e.h_ellipsoid_m = k->height_ellipsoid_m.value_or(NAN);
-      }
-    }
-    if (kind != log::TimeMessageKind::Other) run_.time_messages.push_back({start, *t, kind});
+    if (auto tm = epochs_.time_message(d.message)) run_.time_messages.push_back({start, tm->reported, tm->kind});
+    if (epochs_.add(d.message, start)) take_fix();
   }
 
-  void flush() {
-    if (cur_) {
-      run_.gnss.push_back(*cur_);
-      ++run_.nmea.epochs;
-    }
-    cur_.reset();
+  void take_fix() {
+    const auto& f = epochs_.fix();
+    GnssEpoch e;
+    e.epoch = f.epoch;
+    e.arrival = epochs_.fix_host_time();
+    e.lat_deg = f.lat_deg;
+    e.lon_deg = f.lon_deg;
+    e.alt_msl_m = f.alt_msl_m;
+    e.geoid_sep_m = f.geoid_sep_m;
+    if (std::isfinite(f.alt_msl_m)) e.h_ellipsoid_m = f.alt_msl_m + (std::isfinite(f.geoid_sep_m) ? f.geoid_sep_m : 0.0);
+    e.sigma_lat_m = f.sigma_lat_m;
+    e.sigma_lon_m = f.sigma_lon_m;
+    e.sigma_alt_m = f.sigma_alt_m;
+    e.grid_north_m = f.grid_north_m;
+    e.grid_east_m = f.grid_east_m;
+    e.quality = f.quality;
+    e.satellites = f.satellites;
+    e.hdop = f.hdop;
+    run_.gnss.push_back(e);
+    ++run_.nmea.epochs;
   }
 
   RawRun& run_;
   double char_ns_;
   nmea::Framer framer_;
+  nmea::EpochAssembler epochs_;
   HostTime pending_start_;
-  std::optional<nmea::Date> last_date_;
-  std::optional<GpsTime> reference_;
-  std::optional<GnssEpoch> cur_;
+  bool pending_ = false;
 };
 
 bool is_nmea_source(const log::Manifest& m, uint16_t id, int& baud) {
@@ -196,7 +140,7 @@ bool load_run(const std::filesystem::path& dir, RawRun& out, std::string& error,
         if (!out.manifest_ok || is_nmea_source(out.manifest, h.source, baud)) {
           auto it = nmea.find(h.source);
           if (it == nmea.end())
-            it = nmea.emplace(h.source, NmeaAssembler(out, 10.0 * 1e9 / static_cast<double>(baud))).first;
+            it = nmea.try_emplace(h.source, out, h.source, 10.0 * 1e9 / static_cast<double>(baud)).first;
           out.nmea.bytes += v.payload.size();
           it->second.feed(h.host_time, v.payload);
         }

@@ -56,8 +56,7 @@ struct GnssEpoch {
   double alt_msl_m = NAN, geoid_sep_m = NAN;
   double h_ellipsoid_m = NAN; ///< alt_msl + geoid separation, or PTNL EHT
   double sigma_lat_m = NAN, sigma_lon_m = NAN, sigma_alt_m = NAN;  ///< GST
-  double grid_north_m = NAN, grid_east_m = NAN, grid_height_m = NAN;  ///< PTNL,PJK
-  bool grid_height_is_ellipsoidal = true;
+  double grid_north_m = NAN, grid_east_m = NAN;  ///< PTNL,PJK
   int quality = 0;            ///< GGA quality (0 invalid, 1 single, 2 DGPS, 4 RTK fixed, 5 float)
   int satellites = 0;
   double hdop = NAN;
@@ -65,7 +64,7 @@ struct GnssEpoch {
 
 struct NmeaCounts {
   uint64_t bytes = 0, sentences = 0, trusted = 0, checksum_errors = 0, other_frame_errors = 0,
-           decode_errors = 0, unsupported = 0, epochs = 0, epochs_without_date = 0;
+           decode_errors = 0, unsupported = 0, epochs = 0;
 };
 
 struct RawRun {

@@ -1,0 +1,102 @@
+#include "processing/pipeline/config.hpp"
+
+#include <fstream>
+#include <sstream>
+
+#include "processing/calibration/schema.hpp"
+
+namespace trolley::pipeline {
+
+ConfigResult parse_config(std::string_view text, std::string_view source_name) {
+  using namespace toml_schema;
+  ConfigResult out;
+  ProcessingConfig& c = out.config;
+  SchemaReader r{std::string(source_name)};
+  r.key("blunders.window", integer(c.mad.window, 3, 10001));
+  r.key("blunders.k", number(c.mad.k, 0.5, 100.0));
+  r.key("blunders.mad_floor", number(c.mad.mad_floor, 0.0, 1.0));
+  r.key("prefilter.half_width", integer(c.prefilter_half_width, 1, 200));
+  r.key("prefilter.order", integer(c.prefilter_order, 0, 7));
+  r.key("sync.max_gap_s", number(c.sync_max_gap_s, 0.001, 60.0));
+  r.key("passes.clip_m", number(c.clip_m, 0.0, 100.0));
+  r.key("passes.min_pass_m", number(c.passes.min_pass_m, 0.01, 1000.0));
+  r.key("models.correct_centripetal", boolean(c.correct_centripetal));
+  r.key("models.correct_translatory", boolean(c.correct_translatory));
+  std::string rail = "left";
+  r.key("products.reference_rail", choice(rail, {"left", "right"}));
+  r.key("products.resample_step_m", number(c.resample_step_m, 0.01, 100.0));
+  r.key("products.twist_base_m", number(c.twist_base_m, 0.1, 100.0));
+  auto& w = c.gps_weights;
+  r.key("gps.fixed_horizontal_m", number(w.fixed_horizontal_m, 1e-4, 1e3));
+  r.key("gps.fixed_vertical_m", number(w.fixed_vertical_m, 1e-4, 1e3));
+  r.key("gps.float_horizontal_m", number(w.float_horizontal_m, 1e-4, 1e4));
+  r.key("gps.float_vertical_m", number(w.float_vertical_m, 1e-4, 1e4));
+  r.key("gps.single_horizontal_m", number(w.single_horizontal_m, 1e-4, 1e5));
+  r.key("gps.single_vertical_m", number(w.single_vertical_m, 1e-4, 1e5));
+  r.key("gps.dgps_horizontal_m", number(w.dgps_horizontal_m, 1e-4, 1e5));
+  r.key("gps.dgps_vertical_m", number(w.dgps_vertical_m, 1e-4, 1e5));
+  r.key("gps.dop_threshold", number(w.dop_threshold, 0.5, 100.0));
+  r.key("gps.dop_deweight_factor", number(w.dop_deweight_factor, 1.0, 1e6));
+  r.key("gps.use_pjk_grid", boolean(c.use_pjk_grid));
+  std::string kind;
+  auto& p = c.projection;
+  r.key("gps.projection.kind", choice(kind, {"transverse-mercator", "utm", "local"}));
+  r.key("gps.projection.lon0_deg", number(p.lon0_deg, -180, 180));
+  r.key("gps.projection.lat0_deg", number(p.lat0_deg, -90, 90));
+  r.key("gps.projection.k0", number(p.k0, 0.5, 1.5));
+  r.key("gps.projection.false_easting_m", number(p.false_easting_m, -1e8, 1e8));
+  r.key("gps.projection.false_northing_m", number(p.false_northing_m, -1e8, 1e8));
+  r.key("gps.projection.utm_zone", integer(p.utm_zone, 0, 60));
+  r.key("gps.projection.utm_north", boolean(p.utm_north));
+  r.key("gps.projection.origin_lat_deg", number(p.origin_lat_deg, -90, 90));
+  r.key("gps.projection.origin_lon_deg", number(p.origin_lon_deg, -180, 180));
+  r.key("gps.projection.origin_h_m", number(p.origin_h_m, -1e4, 1e5));
+  auto& f = c.filter;
+  r.key("filter.sigma_odometer_m", number(f.noise.odometer_m, 1e-6, 10.0));
+  r.key("filter.sigma_cant_rad", number(f.noise.beta_rad, 1e-7, 1.0));
+  r.key("filter.sigma_gauge_m", number(f.noise.gauge_m, 1e-7, 1.0));
+  r.key("filter.sigma_gradient_rad", number(f.noise.gradient_rad, 1e-7, 1.0));
+  r.key("filter.q_tangential_accel_m_s2", number(f.process.tangential_accel_m_s2, 1e-9, 100.0));
+  r.key("filter.q_curvature_rate_per_m2", number(f.process.curvature_rate_per_m2, 1e-12, 10.0));
+  r.key("filter.q_cant_second_derivative_rad_m2", number(f.process.cant_second_derivative_rad_m2, 1e-12, 10.0));
+  r.key("filter.q_odometer_scale_rate_per_m", number(f.process.odometer_scale_rate_per_m, 1e-12, 10.0));
+  r.key("filter.q_gauge_rate_m_per_m", number(f.process.gauge_rate_m_per_m, 1e-12, 10.0));
+  r.key("filter.q_vertical_curvature_per_m", number(f.process.vertical_curvature_per_m, 1e-12, 10.0));
+  r.key("filter.q_gradient_offset_rate_rad_m", number(f.process.gradient_offset_rate_rad_m, 1e-12, 10.0));
+  r.key("filter.reference_interval_s", number(f.reference_interval_s, 0.0, 100.0));
+  r.key("filter.gating", boolean(f.gating.enabled));
+  r.key("filter.gate_reset_after", integer(f.gating.reset_after, 0, 100000));
+  r.key("filter.fix_odometer_scale", boolean(f.fix_odometer_scale));
+  r.key("filter.odometer_scale", number(f.odometer_scale, 0.5, 1.5));
+  r.key("filter.fix_gradient_offset", boolean(f.fix_gradient_offset));
+  r.key("filter.gradient_offset_rad", number(f.gradient_offset_rad, -0.5, 0.5));
+  r.key("filter.iterations", integer(c.iterations, 1, 10));
+  if (!r.parse_and_run(text, out.error)) return out;
+  c.reference_rail = rail == "right" ? models::ReferenceRail::Right : models::ReferenceRail::Left;
+  if (!kind.empty()) {
+    c.projection_from_run = false;
+    p.kind = kind == "utm" ? models::ProjectionSpec::Kind::Utm
+             : kind == "local" ? models::ProjectionSpec::Kind::LocalCartesian
+                               : models::ProjectionSpec::Kind::TransverseMercator;
+  }
+  if (c.prefilter_order >= 2 * c.prefilter_half_width + 1) {
+    out.error = std::string(source_name) + ":0: prefilter.order: must be below 2 * half_width + 1";
+    return out;
+  }
+  out.ok = true;
+  return out;
+}
+
+ConfigResult load_config(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) {
+    ConfigResult r;
+    r.error = path + ":0: (file): cannot open";
+    return r;
+  }
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return parse_config(ss.str(), path);
+}
+
+}  // namespace trolley::pipeline

@@ -1,0 +1,44 @@
+#pragma once
+// Processing configuration (config/processing.example.toml documents every key, unit and
+// default). Defaults are the thesis's values (Tables 6-2, 6-3 and chapter 5.3).
+#include <string>
+#include <string_view>
+
+#include "processing/estimation/absolute_model.hpp"
+#include "processing/filters/mad.hpp"
+#include "processing/models/gauge.hpp"
+#include "processing/models/gps.hpp"
+#include "processing/models/odometer.hpp"
+
+namespace trolley::pipeline {
+
+struct ProcessingConfig {
+  filters::MadParams mad;                  ///< [blunders] (5.2)-(5.4)
+  int prefilter_half_width = 2;            ///< [prefilter] m of (5.5)-(5.16)
+  int prefilter_order = 3;                 ///< [prefilter] p
+  double sync_max_gap_s = 1.0;             ///< [sync] epochs farther from a sample get no value
+  double clip_m = 0.5;                     ///< [passes] border clipping (5.3.2)
+  models::PassParams passes;               ///< [passes] min_pass_m
+  bool correct_centripetal = true;         ///< [models] remove v^2 kappa / g from the cant reading
+  bool correct_translatory = true;         ///< [models] (4.31) on the gradient
+  models::ReferenceRail reference_rail = models::ReferenceRail::Left;  ///< [products]
+  models::GpsWeighting gps_weights;        ///< [gps] Table 6-2
+  bool use_pjk_grid = false;               ///< [gps] take PTNL,PJK grid coordinates as received
+  bool projection_from_run = true;         ///< [gps.projection] unset: the run manifest's projection
+  models::ProjectionSpec projection;       ///< [gps.projection]
+  estimation::AbsoluteModelParams filter;  ///< [filter] Tables 6-2, 6-3, gating, holds
+  int iterations = 2;                      ///< [filter] passes; >1 relinearises about the last smoothed solution
+  double resample_step_m = 0.25;           ///< [products] track.csv spacing
+  double twist_base_m = 3.0;               ///< [products] twist = (cant(l + b/2) - cant(l - b/2)) / b
+};
+
+struct ConfigResult {
+  bool ok = false;
+  ProcessingConfig config;
+  std::string error;  ///< `source:line: key: reason`
+};
+
+ConfigResult parse_config(std::string_view toml_text, std::string_view source_name);
+ConfigResult load_config(const std::string& path);
+
+}  // namespace trolley::pipeline

@@ -1,0 +1,568 @@
+#include "processing/pipeline/process.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numeric>
+
+#include "processing/estimation/absolute_model.hpp"
+#include "processing/filters/mad.hpp"
+#include "processing/filters/polyfir.hpp"
+#include "processing/filters/reconstruct.hpp"
+#include "processing/filters/sync.hpp"
+#include "processing/models/gauge.hpp"
+#include "processing/models/gps.hpp"
+#include "processing/models/inclinometer.hpp"
+#include "processing/models/odometer.hpp"
+#include "processing/models/reduction.hpp"
+#include "trolley/version.hpp"
+
+namespace trolley::pipeline {
+namespace {
+
+using Eigen::VectorXd;
+using estimation::StateVector;
+constexpr double kPi = 3.14159265358979323846;
+const double kNaN = std::nan("");
+
+double wrap_pi(double a) {
+  while (a > kPi) a -= 2 * kPi;
+  while (a <= -kPi) a += 2 * kPi;
+  return a;
+}
+
+VectorXd to_vec(const std::vector<double>& v) { return Eigen::Map<const VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())); }
+
+double median_step(const VectorXd& u) {
+  if (u.size() < 2) return kNaN;
+  std::vector<double> d(static_cast<size_t>(u.size() - 1));
+  for (Eigen::Index i = 1; i < u.size(); ++i) d[static_cast<size_t>(i - 1)] = u[i] - u[i - 1];
+  std::nth_element(d.begin(), d.begin() + static_cast<long>(d.size() / 2), d.end());
+  return d[d.size() / 2];
+}
+
+// Linear interpolation of y(u) at x (u increasing); NaN outside.
+double interp(const std::vector<double>& u, const std::vector<double>& y, double x) {
+  if (u.empty() || x < u.front() || x > u.back()) return kNaN;
+  auto it = std::lower_bound(u.begin(), u.end(), x);
+  const size_t b = static_cast<size_t>(it - u.begin());
+  if (b == 0) return y[0];
+  const size_t a = b - 1;
+  const double w = (x - u[a]) / (u[b] - u[a]);
+  return y[a] + w * (y[b] - y[a]);
+}
+
+models::ProjectionSpec projection_from_manifest(const log::Manifest& m, const models::ProjectionSpec& fallback, bool& found) {
+  found = false;
+  models::ProjectionSpec p = fallback;
+  const auto& ex = m.extras;
+  if (!ex.is_object() || !ex.contains("projection") || !ex["projection"].is_object()) return p;
+  const auto& j = ex["projection"];
+  auto num = [&](const char* k, double& out) {
+    if (j.contains(k) && j[k].is_number()) out = j[k].get<double>();
+  };
+  const std::string kind = j.value("kind", std::string("transverse-mercator"));
+  p.kind = kind == "utm" ? models::ProjectionSpec::Kind::Utm
+           : kind == "local" ? models::ProjectionSpec::Kind::LocalCartesian
+                             : models::ProjectionSpec::Kind::TransverseMercator;
+  num("lon0_deg", p.lon0_deg);
+  num("lat0_deg", p.lat0_deg);
+  num("k0", p.k0);
+  num("false_easting_m", p.false_easting_m);
+  num("false_northing_m", p.false_northing_m);
+  num("a_m", p.a_m);
+  num("f", p.f);
+  num("origin_lat_deg", p.origin_lat_deg);
+  num("origin_lon_deg", p.origin_lon_deg);
+  num("origin_h_m", p.origin_h_m);
+  if (j.contains("utm_zone") && j["utm_zone"].is_number_integer()) p.utm_zone = j["utm_zone"].get<int>();
+  found = true;
+  return p;
+}
+
+// Everything known at the ADC sample instants of one pass (motion frame unless noted).
+struct PassAdc {
+  std::vector<size_t> idx;   // indices into the run's ADC columns
+  VectorXd u;                // s since t0
+  VectorXd beta_body;        // filtered, response-time corrected, collimated (rad)
+  VectorXd alpha_body;       // same, nuisance corrected (rad)
+  VectorXd gauge_m, centre_y_m;
+  VectorXd distance_m;       // odometer distance travelled in the pass (>= 0)
+  VectorXd path_m;           // signed odometer path (chainage direction) from the run start
+  VectorXd accel_x_m_s2;     // d2 path / dt2 (body x)
+  VectorXd speed_m_s;        // |d path / dt|
+  std::vector<uint8_t> valid_beta, valid_alpha, valid_gauge, clip;
+};
+
+}  // namespace
+
+const std::vector<std::string>& epoch_columns() {
+  static const std::vector<std::string> cols = {
+      "t_gps_s", "chainage_m", "E_m", "N_m", "H_m", "azimuth_rad", "curvature_per_m", "cant_mm",
+      "twist_mm_per_m", "gauge_mm", "gradient_mrad", "speed_m_s", "odometer_scale", "gradient_offset_mrad"};
+  return cols;
+}
+
+bool process_run(const RawRun& run, const calibration::Calibration& cal, const ProcessingConfig& cfg,
+                 const TimeMap& time, ProcessResult& out, std::string& error,
+                 const std::function<void(double, const char*)>& progress) {
+  auto report = [&](double f, const char* s) {
+    if (progress) progress(f, s);
+  };
+  // ---- inputs present? ------------------------------------------------------------------------
+  if (!run.adc || run.adc->t_host.empty()) return error = "the run has no ADC frames (inclinometers, gauge levers)", false;
+  if (!run.odometer || run.odometer->t_host.size() < 4) return error = "the run has no odometer samples", false;
+  const auto& adc = *run.adc;
+  const int nch = static_cast<int>(adc.volts.size());
+  struct Need { const char* what; int ch; };
+  for (const Need& n : {Need{"adc.reference_channel", cal.reference_channel}, Need{"adc.ground_channel", cal.ground_channel},
+                        Need{"inclinometer.cross.channel", cal.cross.curve.channel}, Need{"inclinometer.long.channel", cal.longitudinal.curve.channel},
+                        Need{"gauge_lever.left.channel", cal.lever_left.curve.channel}, Need{"gauge_lever.right.channel", cal.lever_right.curve.channel},
+                        Need{"pt100.ambient.channel", cal.pt100_ambient.channel}}) {
+    if (n.ch >= nch)
+      return error = std::string("missing channel: calibration ") + n.what + " = " + std::to_string(n.ch) +
+                     " but the run's ADC frames have " + std::to_string(nch) + " channels",
+             false;
+  }
+
+  // ---- re-time ADC and odometer ---------------------------------------------------------------
+  report(0.0, "re-time");
+  std::vector<GpsTime> t_adc;
+  std::vector<size_t> adc_rows;
+  Duration worst_sigma;
+  for (size_t i = 0; i < adc.t_host.size(); ++i) {
+    Duration s;
+    if (auto g = time.to_gps(adc.t_host[i], &s)) {
+      t_adc.push_back(*g);
+      adc_rows.push_back(i);
+      worst_sigma = std::max(worst_sigma, s);
+    }
+  }
+  const auto& odo = *run.odometer;
+  std::vector<GpsTime> t_odo;
+  std::vector<size_t> odo_rows;
+  for (size_t i = 0; i < odo.t_host.size(); ++i)
+    if (auto g = time.to_gps(odo.t_host[i])) t_odo.push_back(*g), odo_rows.push_back(i);
+  if (t_adc.size() < 10 || t_odo.size() < 4) return error = "no ADC/odometer records inside the timed span of the run", false;
+  const GpsTime t0 = GpsTime::from_ns(t_adc.front().ns() / 1000000000 * 1000000000);
+  const VectorXd u_adc_all = filters::seconds_since(t_adc, t0);
+  const VectorXd u_odo = filters::seconds_since(t_odo, t0);
+
+  // ---- reconstruct (4.1)-(4.2), collimation (4.5), gauge (4.43)-(4.53) ------------------------
+  report(0.1, "reconstruct");
+  const Eigen::Index na = static_cast<Eigen::Index>(adc_rows.size());
+  auto column = [&](int ch) {
+    VectorXd v(na);
+    for (Eigen::Index i = 0; i < na; ++i) v[i] = adc.volts[static_cast<size_t>(ch)][adc_rows[static_cast<size_t>(i)]];
+    return v;
+  };
+  const VectorXd u_ref = column(cal.reference_channel), u_gnd = column(cal.ground_channel);
+  auto recon = [&](const calibration::Characteristic& c) {
+    return filters::reconstruct(column(c.channel), u_gnd, u_ref, filters::LinearCharacteristic{c.gain, c.offset});
+  };
+  VectorXd beta_raw = recon(cal.cross.curve), alpha_raw = recon(cal.longitudinal.curve);
+  const VectorXd zeta_l = recon(cal.lever_left.curve), zeta_r = recon(cal.lever_right.curve);
+  const VectorXd temp_amb = recon(cal.pt100_ambient);
+  models::collimate(alpha_raw, beta_raw, models::Collimation{cal.delta_rad, cal.epsilon_rad});
+  models::GaugeGeometry gg;
+  gg.base_m = cal.gauge_base_m;
+  gg.lever_left_m = cal.lever_left.lever_length_m;
+  gg.lever_right_m = cal.lever_right.lever_length_m;
+  gg.nominal_gauge_m = cal.gauge_nominal_mm * 1e-3;
+  gg.calibration_temperature_c = cal.calibration_temperature_c;
+  gg.dilatation_per_c = cal.dilatation_per_c;
+  // Temperature changes slowly; a blunder in the PT100 must not reach the gauge: median-filter it.
+  const VectorXd temp_f = filters::mad_label(temp_amb, cfg.mad).substituted;
+  const auto gauge = models::gauge_from_levers(zeta_l, zeta_r, temp_f, gg, cfg.reference_rail);
+
+  // ---- blunders (5.2)-(5.4) -------------------------------------------------------------------
+  report(0.2, "blunders");
+  const auto mad_beta = filters::mad_label(beta_raw, cfg.mad);
+  const auto mad_alpha = filters::mad_label(alpha_raw, cfg.mad);
+  const auto mad_gauge = filters::mad_label(gauge.gauge_m, cfg.mad);
+  auto mask = [](const filters::MadResult& r) {
+    std::vector<uint8_t> m(r.label.size());
+    for (size_t i = 0; i < m.size(); ++i) m[i] = r.good(i) ? 1 : 0;
+    return m;
+  };
+  const auto ok_beta = mask(mad_beta), ok_alpha = mask(mad_alpha), ok_gauge = mask(mad_gauge);
+
+  // ---- odometer path (4.55) and passes (5.3.2) -------------------------------------------------
+  const Eigen::Index no = static_cast<Eigen::Index>(odo_rows.size());
+  VectorXd net_l(no), net_r(no);
+  for (Eigen::Index i = 0; i < no; ++i) {
+    net_l[i] = static_cast<double>(odo.left[odo_rows[static_cast<size_t>(i)]].net());
+    net_r[i] = static_cast<double>(odo.right[odo_rows[static_cast<size_t>(i)]].net());
+  }
+  const auto path = models::odometer_path(net_l, net_r,
+                                          models::OdometerGeometry{static_cast<double>(cal.counts_per_rev),
+                                                                   cal.wheel_radius_left_m, cal.wheel_radius_right_m});
+  const auto passes = models::split_passes(path.centre_m, cfg.passes);
+  if (passes.empty()) return error = "the trolley never moved more than passes.min_pass_m: no pass to process", false;
+  // Derivatives of the odometer path in time (local cubic over +-0.5 s: the operator's ~1 Hz step
+  // oscillation is kept, sensor noise of single counts is not).
+  const double odo_half_window_s = 0.5;
+  const VectorXd odo_speed = filters::local_poly_filter(u_odo, path.centre_m, odo_half_window_s, 3, filters::Derivative::First);
+  const VectorXd odo_accel = filters::local_poly_filter(u_odo, path.centre_m, odo_half_window_s, 3, filters::Derivative::Second);
+
+  // ---- GPS: grid coordinates and weights ------------------------------------------------------
+  bool from_run = false;
+  models::ProjectionSpec pspec = cfg.projection;
+  if (cfg.projection_from_run) pspec = projection_from_manifest(run.manifest, cfg.projection, from_run);
+  std::unique_ptr<models::GridProjection> proj;
+  try {
+    proj = std::make_unique<models::GridProjection>(pspec);
+  } catch (const std::exception& e) {
+    return error = std::string("gps.projection: ") + e.what(), false;
+  }
+  struct GpsObs {
+    GpsTime t;
+    double u;
+    Eigen::Vector3d sensor;  // E, N, H of the antenna
+    models::GpsSigma sigma;
+    int quality;
+  };
+  std::vector<GpsObs> gps;
+  std::map<std::string, uint64_t> quality_classes;
+  for (const auto& e : run.gnss) {
+    models::GpsSolution sol = models::solution_from_gga_quality(e.quality);
+    Eigen::Vector3d p(kNaN, kNaN, kNaN);
+    const double H = std::isfinite(e.alt_msl_m) ? e.alt_msl_m : e.h_ellipsoid_m;
+    if (cfg.use_pjk_grid && std::isfinite(e.grid_east_m)) {
+      p = {e.grid_east_m, e.grid_north_m, H};
+    } else if (std::isfinite(e.lat_deg) && std::isfinite(H)) {
+      p = proj->forward(e.lat_deg, e.lon_deg, H);
+    }
+    const char* cls = sol == models::GpsSolution::Fixed ? "rtk_fixed" : sol == models::GpsSolution::Float ? "rtk_float"
+                      : sol == models::GpsSolution::Dgps ? "dgps" : sol == models::GpsSolution::Single ? "single" : "invalid";
+    quality_classes[cls]++;
+    const auto s = models::gps_sigma(sol, e.hdop, cfg.gps_weights);
+    if (!s.usable || !p.allFinite()) continue;
+    gps.push_back({e.epoch, (e.epoch - t0).seconds(), p, s, e.quality});
+  }
+  if (gps.empty()) return error = "no usable GPS fix in the run (configuration P needs GPS)", false;
+
+  // ---- per pass ----------------------------------------------------------------------------------
+  const auto& cols = epoch_columns();
+  for (const auto& c : cols) out.epochs.add(c), out.forward.add(c);
+  for (const auto& c : cols)
+    if (c != "t_gps_s" && c != "twist_mm_per_m") out.epochs.add("sigma_" + c), out.forward.add("sigma_" + c);
+  out.epochs.add("sigma_twist_mm_per_m");
+  out.forward.add("sigma_twist_mm_per_m");
+  for (auto* t : {&out.epochs, &out.forward}) t->add("pass"), t->add("gps_gap_s"), t->add("bridged");
+  for (const char* c : {"t_gps_s", "pass", "cant_mm", "gauge_mm", "gradient_mrad"}) out.raw_adc.add(c);
+  for (const char* c : {"t_gps_s", "pass", "E_m", "N_m", "H_m", "quality"}) out.raw_gps.add(c);
+
+  nlohmann::json pass_summary = nlohmann::json::array();
+  estimation::FilterStats total_stats;
+  size_t gps_used_total = 0;
+  const double base_mm = cal.cant_base_mm;
+  int pass_no = 0;
+  for (const auto& pass : passes) {
+    ++pass_no;
+    report(0.3 + 0.6 * static_cast<double>(pass_no - 1) / static_cast<double>(passes.size()), "filter");
+    const double dir = pass.direction == models::RunDirection::Against ? -1.0 : 1.0;
+    const double ua = u_odo[static_cast<Eigen::Index>(pass.first)], ub = u_odo[static_cast<Eigen::Index>(pass.last)];
+    PassAdc A;
+    for (Eigen::Index i = 0; i < na; ++i)
+      if (u_adc_all[i] >= ua && u_adc_all[i] <= ub) A.idx.push_back(static_cast<size_t>(i));
+    if (A.idx.size() < 20) continue;
+    const Eigen::Index n = static_cast<Eigen::Index>(A.idx.size());
+    auto take = [&](const VectorXd& v) {
+      VectorXd r(n);
+      for (Eigen::Index i = 0; i < n; ++i) r[i] = v[static_cast<Eigen::Index>(A.idx[static_cast<size_t>(i)])];
+      return r;
+    };
+    auto take_mask = [&](const std::vector<uint8_t>& m) {
+      std::vector<uint8_t> r(static_cast<size_t>(n));
+      for (Eigen::Index i = 0; i < n; ++i) r[static_cast<size_t>(i)] = m[A.idx[static_cast<size_t>(i)]];
+      return r;
+    };
+    A.u = take(u_adc_all);
+    A.valid_beta = take_mask(ok_beta);
+    A.valid_alpha = take_mask(ok_alpha);
+    A.valid_gauge = take_mask(ok_gauge);
+    const double dt = median_step(A.u);
+    const filters::PolyFirSpec val{cfg.prefilter_half_width, cfg.prefilter_order, filters::Derivative::Value};
+    const filters::PolyFirSpec d1{cfg.prefilter_half_width, cfg.prefilter_order, filters::Derivative::First};
+    const VectorXd beta_p = take(beta_raw), alpha_p = take(alpha_raw);
+    // (5.5)-(5.16) low pass with derivative, then (4.36) response time.
+    const VectorXd beta_f = filters::poly_fir_apply(beta_p, dt, val, filters::EdgeMode::Shift, A.valid_beta);
+    const VectorXd beta_d = filters::poly_fir_apply(beta_p, dt, d1, filters::EdgeMode::Shift, A.valid_beta);
+    const VectorXd alpha_f = filters::poly_fir_apply(alpha_p, dt, val, filters::EdgeMode::Shift, A.valid_alpha);
+    const VectorXd alpha_d = filters::poly_fir_apply(alpha_p, dt, d1, filters::EdgeMode::Shift, A.valid_alpha);
+    VectorXd beta_u = models::response_time_correct(beta_f, beta_d, cal.cross.response_time_s);
+    VectorXd alpha_u = models::response_time_correct(alpha_f, alpha_d, cal.longitudinal.response_time_s);
+    A.gauge_m = filters::poly_fir_apply(take(gauge.gauge_m), dt, val, filters::EdgeMode::Shift, A.valid_gauge);
+    A.centre_y_m = filters::poly_fir_apply(take(gauge.centre_y_m), dt, val, filters::EdgeMode::Shift, A.valid_gauge);
+    // Odometer at the ADC instants (5.3.4, local cubic polynomials).
+    filters::SyncPolyParams sp;
+    sp.max_gap_s = cfg.sync_max_gap_s;
+    A.path_m = filters::sync_local_poly(u_odo, path.centre_m, A.u, sp);
+    A.accel_x_m_s2 = filters::sync_local_poly(u_odo, odo_accel, A.u, sp);
+    A.speed_m_s = filters::sync_local_poly(u_odo, odo_speed, A.u, sp).cwiseAbs();
+    A.distance_m = (A.path_m.array() - pass.start_m) * dir;
+    // (4.31): a forward acceleration pretends a climb in the body-x reading.
+    A.alpha_body = cfg.correct_translatory ? models::nuisance_correct(alpha_u, A.accel_x_m_s2) : alpha_u;
+    A.beta_body = beta_u;
+    A.clip = models::clip_borders(path.centre_m, pass, cfg.clip_m);
+    // clip_borders is per odometer sample: carry it to ADC samples by the nearest odometer sample.
+    std::vector<uint8_t> clip_adc(static_cast<size_t>(n), 1);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double d = A.distance_m[i];
+      const double len = std::abs(pass.end_m - pass.start_m);
+      clip_adc[static_cast<size_t>(i)] = (std::isfinite(d) && d >= cfg.clip_m && d <= len - cfg.clip_m) ? 1 : 0;
+    }
+
+    // GPS epochs of this pass.
+    std::vector<size_t> gsel;
+    for (size_t k = 0; k < gps.size(); ++k)
+      if (gps[k].u >= A.u[0] && gps[k].u <= A.u[n - 1]) gsel.push_back(k);
+    const Eigen::Index ng = static_cast<Eigen::Index>(gsel.size());
+    VectorXd u_g(ng);
+    for (Eigen::Index k = 0; k < ng; ++k) u_g[k] = gps[gsel[static_cast<size_t>(k)]].u;
+
+    // Epoch list: ADC epochs and GPS epochs merged by time. Kept identical across iterations so
+    // that a smoothed solution can serve as the next linearisation reference.
+    struct Slot { double u; bool is_gps; Eigen::Index k; };
+    std::vector<Slot> slots;
+    slots.reserve(static_cast<size_t>(n + ng));
+    for (Eigen::Index i = 0; i < n; ++i) slots.push_back({A.u[i], false, i});
+    for (Eigen::Index k = 0; k < ng; ++k) slots.push_back({u_g[k], true, k});
+    std::stable_sort(slots.begin(), slots.end(), [](const Slot& a, const Slot& b) { return a.u < b.u; });
+
+    std::vector<estimation::EpochObservations> obs(slots.size());
+    estimation::SmootherResult res;
+    std::vector<StateVector> reference;
+    VectorXd kappa_adc = VectorXd::Zero(n);   // track curvature at ADC epochs (iteration > 1)
+    VectorXd tau_gps(ng);                     // azimuth of motion at GPS epochs
+    {
+      // First azimuth from the GPS trajectory itself (5.20).
+      std::vector<double> ug(gsel.size()), e(gsel.size()), nn(gsel.size());
+      for (size_t k = 0; k < gsel.size(); ++k) ug[k] = gps[gsel[k]].u, e[k] = gps[gsel[k]].sensor.x(), nn[k] = gps[gsel[k]].sensor.y();
+      const VectorXd U = to_vec(ug);
+      const VectorXd dE = filters::local_poly_filter(U, to_vec(e), 3.0, 2, filters::Derivative::First);
+      const VectorXd dN = filters::local_poly_filter(U, to_vec(nn), 3.0, 2, filters::Derivative::First);
+      for (Eigen::Index k = 0; k < ng; ++k) tau_gps[k] = models::azimuth_from_rates(dE[k], dN[k]);
+    }
+    VectorXd beta_obs(n), gps_E(ng), gps_N(ng), gps_H(ng);
+    for (int iter = 0; iter < std::max(1, cfg.iterations); ++iter) {
+      // Cant reading without the centripetal acceleration of the previous solution's curvature.
+      for (Eigen::Index i = 0; i < n; ++i) {
+        const double ay = models::centripetal_left_m_s2(A.speed_m_s[i], kappa_adc[i]);
+        beta_obs[i] = (cfg.correct_centripetal && iter > 0) ? A.beta_body[i] - ay / models::kGravity_m_s2 : A.beta_body[i];
+      }
+      // Attitude and centre-line offset at the GPS epochs (5.3.4), reduction (5.19).
+      const VectorXd roll_g = filters::sync_local_poly(A.u, beta_obs, u_g, sp);
+      const VectorXd alpha_g = filters::sync_local_poly(A.u, A.alpha_body, u_g, sp);
+      const VectorXd cy_g = filters::sync_local_poly(A.u, A.centre_y_m, u_g, sp);
+      const Eigen::Vector3d antenna(cal.antenna_body_m[0], cal.antenna_body_m[1], cal.antenna_body_m[2]);
+      for (Eigen::Index k = 0; k < ng; ++k) {
+        const auto& g = gps[gsel[static_cast<size_t>(k)]];
+        const auto att = models::attitude_from_inclinations(alpha_g[k], roll_g[k]);
+        const double az_body = wrap_pi(tau_gps[k] + (dir < 0 ? kPi : 0.0));
+        Eigen::Vector3d c = g.sensor;
+        if (std::isfinite(att.roll_rad) && std::isfinite(att.pitch_rad) && std::isfinite(az_body) && std::isfinite(cy_g[k])) {
+          c = models::reduce_to_centre_line(g.sensor, models::R_body_to_grid(att.roll_rad, att.pitch_rad, az_body),
+                                            Eigen::Vector3d(0, cy_g[k], 0), antenna);
+        } else {
+          c.setConstant(kNaN);
+        }
+        gps_E[k] = c.x(), gps_N[k] = c.y(), gps_H[k] = c.z();
+      }
+      for (size_t s = 0; s < slots.size(); ++s) {
+        auto& o = obs[s];
+        o = {};
+        const auto& sl = slots[s];
+        o.t = t0 + Duration::from_seconds(sl.u);
+        if (sl.is_gps) {
+          const auto& g = gps[gsel[static_cast<size_t>(sl.k)]];
+          o.t = g.t;
+          if (std::isfinite(gps_E[sl.k])) {
+            o.mask = estimation::kObsPosition | estimation::kObsHeight;
+            o.E_m = gps_E[sl.k], o.N_m = gps_N[sl.k], o.H_m = gps_H[sl.k];
+            o.var_E_m2 = o.var_N_m2 = g.sigma.horizontal_m * g.sigma.horizontal_m;
+            o.var_H_m2 = g.sigma.vertical_m * g.sigma.vertical_m;
+          }
+        } else {
+          const Eigen::Index i = sl.k;
+          const size_t iu = static_cast<size_t>(i);
+          if (std::isfinite(A.distance_m[i])) o.mask |= estimation::kObsOdometer, o.odometer_m = A.distance_m[i];
+          if (clip_adc[iu] && A.valid_beta[iu] && std::isfinite(beta_obs[i])) o.mask |= estimation::kObsCant, o.beta_rad = beta_obs[i];
+          if (A.valid_gauge[iu] && std::isfinite(A.gauge_m[i])) o.mask |= estimation::kObsGauge, o.gauge_m = A.gauge_m[i];
+          if (clip_adc[iu] && A.valid_alpha[iu] && std::isfinite(A.alpha_body[i]))
+            o.mask |= estimation::kObsGradient, o.alpha_rad = dir * A.alpha_body[i];  // gradient of motion
+        }
+      }
+      estimation::SmootherOptions opt;
+      if (!reference.empty()) opt.reference = reference;
+      res = estimation::smooth(obs, cfg.filter, opt);
+      if (!res.ok) return error = "pass " + std::to_string(pass_no) + ": " + res.error, false;
+      // Next iteration: curvature at ADC epochs, azimuth at GPS epochs, relinearise.
+      reference.resize(slots.size());
+      for (size_t s = 0; s < slots.size(); ++s) {
+        reference[s] = res.smoothed.x.col(static_cast<Eigen::Index>(s));
+        const auto& sl = slots[s];
+        if (sl.is_gps) tau_gps[sl.k] = res.smoothed.x(estimation::kAzimuth, static_cast<Eigen::Index>(s));
+        else kappa_adc[sl.k] = dir * res.smoothed.x(estimation::kCurvature, static_cast<Eigen::Index>(s));
+      }
+    }
+
+    // ---- products of this pass -------------------------------------------------------------------
+    auto emit = [&](products::Table& T, const estimation::Estimates& est) {
+      const size_t first_row = T.rows();
+      // Column references looked up once (the table is addressed by name).
+      auto& c_t_gps_s = T.col("t_gps_s");
+      auto& c_chainage_m = T.col("chainage_m");
+      auto& c_E_m = T.col("E_m");
+      auto& c_N_m = T.col("N_m");
+      auto& c_H_m = T.col("H_m");
+      auto& c_azimuth_rad = T.col("azimuth_rad");
+      auto& c_curvature_per_m = T.col("curvature_per_m");
+      auto& c_cant_mm = T.col("cant_mm");
+      auto& c_twist_mm_per_m = T.col("twist_mm_per_m");
+      auto& c_gauge_mm = T.col("gauge_mm");
+      auto& c_gradient_mrad = T.col("gradient_mrad");
+      auto& c_speed_m_s = T.col("speed_m_s");
+      auto& c_odometer_scale = T.col("odometer_scale");
+      auto& c_gradient_offset_mrad = T.col("gradient_offset_mrad");
+      auto& c_sigma_chainage_m = T.col("sigma_chainage_m");
+      auto& c_sigma_E_m = T.col("sigma_E_m");
+      auto& c_sigma_N_m = T.col("sigma_N_m");
+      auto& c_sigma_H_m = T.col("sigma_H_m");
+      auto& c_sigma_azimuth_rad = T.col("sigma_azimuth_rad");
+      auto& c_sigma_curvature_per_m = T.col("sigma_curvature_per_m");
+      auto& c_sigma_cant_mm = T.col("sigma_cant_mm");
+      auto& c_sigma_gauge_mm = T.col("sigma_gauge_mm");
+      auto& c_sigma_gradient_mrad = T.col("sigma_gradient_mrad");
+      auto& c_sigma_speed_m_s = T.col("sigma_speed_m_s");
+      auto& c_sigma_odometer_scale = T.col("sigma_odometer_scale");
+      auto& c_sigma_gradient_offset_mrad = T.col("sigma_gradient_offset_mrad");
+      auto& c_pass = T.col("pass");
+      auto& c_gps_gap_s = T.col("gps_gap_s");
+      auto& c_bridged = T.col("bridged");
+      auto& c_sigma_twist_mm_per_m = T.col("sigma_twist_mm_per_m");
+      std::vector<double> chain, cant, cant_sig;
+      for (size_t s = 0; s < slots.size(); ++s) {
+        const Eigen::Index c = static_cast<Eigen::Index>(s);
+        auto x = [&](int st) { return est.x(st, c); };
+        auto sg = [&](int st) { return est.sigma(st, c); };
+        const double beta = x(estimation::kCantAngle);
+        c_t_gps_s.push_back(obs[s].t.seconds());
+        c_chainage_m.push_back(pass.start_m + dir * x(estimation::kChainage));
+        c_E_m.push_back(x(estimation::kEasting));
+        c_N_m.push_back(x(estimation::kNorthing));
+        c_H_m.push_back(x(estimation::kHeight));
+        c_azimuth_rad.push_back(wrap_pi(x(estimation::kAzimuth) + (dir < 0 ? kPi : 0.0)));
+        c_curvature_per_m.push_back(dir * x(estimation::kCurvature));
+        c_cant_mm.push_back(base_mm * std::sin(beta));
+        c_twist_mm_per_m.push_back(kNaN);  // below, from cant over chainage
+        c_sigma_twist_mm_per_m.push_back(kNaN);
+        c_gauge_mm.push_back(1e3 * x(estimation::kGauge));
+        c_gradient_mrad.push_back(1e3 * dir * x(estimation::kGradient));
+        c_speed_m_s.push_back(dir * x(estimation::kSpeed));
+        c_odometer_scale.push_back(x(estimation::kOdometerScale));
+        c_gradient_offset_mrad.push_back(1e3 * dir * x(estimation::kGradientOffset));
+        c_sigma_chainage_m.push_back(sg(estimation::kChainage));
+        c_sigma_E_m.push_back(sg(estimation::kEasting));
+        c_sigma_N_m.push_back(sg(estimation::kNorthing));
+        c_sigma_H_m.push_back(sg(estimation::kHeight));
+        c_sigma_azimuth_rad.push_back(sg(estimation::kAzimuth));
+        c_sigma_curvature_per_m.push_back(sg(estimation::kCurvature));
+        c_sigma_cant_mm.push_back(base_mm * std::abs(std::cos(beta)) * sg(estimation::kCantAngle));
+        c_sigma_gauge_mm.push_back(1e3 * sg(estimation::kGauge));
+        c_sigma_gradient_mrad.push_back(1e3 * sg(estimation::kGradient));
+        c_sigma_speed_m_s.push_back(sg(estimation::kSpeed));
+        c_sigma_odometer_scale.push_back(sg(estimation::kOdometerScale));
+        c_sigma_gradient_offset_mrad.push_back(1e3 * sg(estimation::kGradientOffset));
+        c_pass.push_back(pass_no);
+        const double gap = res.position_gap_s.size() > c ? res.position_gap_s[c] : kNaN;
+        c_gps_gap_s.push_back(std::isfinite(gap) ? gap : 1e9);
+        // Bridged: farther than two GPS intervals (2 s at 1 Hz) from an accepted fix.
+        c_bridged.push_back(gap > 2.0 ? 1.0 : 0.0);
+        chain.push_back(c_chainage_m.back());
+        cant.push_back(c_cant_mm.back());
+        cant_sig.push_back(c_sigma_cant_mm.back());
+      }
+      // Twist over the base b, centred: (cant(l + b/2) - cant(l - b/2)) / b, on the pass's own
+      // chainage axis (made increasing for the interpolation). Its sigma treats the two cants as
+      // independent: an upper bound, since smoothed cants 3 m apart are positively correlated.
+      std::vector<size_t> order(chain.size());
+      std::iota(order.begin(), order.end(), size_t{0});
+      std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return chain[a] < chain[b]; });
+      std::vector<double> cs, cc, csig;
+      for (size_t k : order) {
+        if (!cs.empty() && chain[k] <= cs.back()) continue;
+        cs.push_back(chain[k]);
+        cc.push_back(cant[k]);
+        csig.push_back(cant_sig[k]);
+      }
+      const double hb = 0.5 * cfg.twist_base_m;
+      for (size_t s = 0; s < chain.size(); ++s) {
+        const double a = interp(cs, cc, chain[s] - hb), b = interp(cs, cc, chain[s] + hb);
+        const double sa = interp(cs, csig, chain[s] - hb), sb = interp(cs, csig, chain[s] + hb);
+        c_twist_mm_per_m[first_row + s] = (b - a) / cfg.twist_base_m;
+        c_sigma_twist_mm_per_m[first_row + s] = std::sqrt(sa * sa + sb * sb) / cfg.twist_base_m;
+      }
+    };
+    emit(out.epochs, res.smoothed);
+    emit(out.forward, res.forward);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      out.raw_adc.col("t_gps_s").push_back((t0 + Duration::from_seconds(A.u[i])).seconds());
+      out.raw_adc.col("pass").push_back(pass_no);
+      const Eigen::Index r = static_cast<Eigen::Index>(A.idx[static_cast<size_t>(i)]);
+      out.raw_adc.col("cant_mm").push_back(base_mm * std::sin(beta_raw[r]));
+      out.raw_adc.col("gauge_mm").push_back(1e3 * gauge.gauge_m[r]);
+      out.raw_adc.col("gradient_mrad").push_back(1e3 * alpha_raw[r]);
+    }
+    for (Eigen::Index k = 0; k < ng; ++k) {
+      const auto& g = gps[gsel[static_cast<size_t>(k)]];
+      out.raw_gps.col("t_gps_s").push_back(g.t.seconds());
+      out.raw_gps.col("pass").push_back(pass_no);
+      out.raw_gps.col("E_m").push_back(gps_E[k]);
+      out.raw_gps.col("N_m").push_back(gps_N[k]);
+      out.raw_gps.col("H_m").push_back(gps_H[k]);
+      out.raw_gps.col("quality").push_back(g.quality);
+    }
+    gps_used_total += static_cast<size_t>(ng);
+    const auto& fs = res.forward_stats;
+    total_stats.epochs += fs.epochs;
+    for (int b = 0; b < 6; ++b) total_stats.used[b] += fs.used[b], total_stats.rejected[b] += fs.rejected[b], total_stats.forced[b] += fs.forced[b];
+    size_t bridged = 0;
+    for (Eigen::Index c = 0; c < res.position_gap_s.size(); ++c) bridged += res.position_gap_s[c] > 2.0;
+    pass_summary.push_back({{"pass", pass_no}, {"direction", dir > 0 ? "along" : "against"},
+                            {"start_chainage_m", pass.start_m}, {"end_chainage_m", pass.end_m},
+                            {"start_t_gps_s", (t0 + Duration::from_seconds(ua)).seconds()},
+                            {"duration_s", ub - ua}, {"epochs", slots.size()}, {"gps_epochs", ng},
+                            {"bridged_epochs", bridged}});
+  }
+  if (out.epochs.rows() == 0) return error = "no pass had enough ADC samples to be processed", false;
+
+  report(0.9, "products");
+  out.track = products::resample(out.epochs, "chainage_m", cfg.resample_step_m, "pass", {"bridged"});
+  const char* group_names[6] = {"position", "height", "odometer", "cant", "gauge", "gradient"};
+  nlohmann::json rejected, used;
+  for (int b = 0; b < 6; ++b) {
+    rejected[group_names[b]] = total_stats.rejected[b];
+    used[group_names[b]] = total_stats.used[b];
+  }
+  out.summary["software_version"] = kVersion;
+  out.summary["epochs"] = out.epochs.rows();
+  out.summary["track_rows"] = out.track.rows();
+  out.summary["passes"] = pass_summary;
+  out.summary["adc_frames"] = adc.t_host.size();
+  out.summary["adc_frames_timed"] = t_adc.size();
+  out.summary["odometer_samples"] = odo.t_host.size();
+  out.summary["gps_epochs"] = run.gnss.size();
+  out.summary["gps_epochs_used"] = gps_used_total;
+  out.summary["gps_quality_classes"] = quality_classes;
+  out.summary["projection_from_run"] = from_run;
+  out.summary["blunders"] = {{"cant", mad_beta.blunders}, {"gradient", mad_alpha.blunders}, {"gauge", mad_gauge.blunders}};
+  out.summary["observations_used_forward"] = used;
+  out.summary["observations_rejected_forward"] = rejected;
+  out.summary["worst_time_sigma_us"] = static_cast<double>(worst_sigma.ns()) * 1e-3;
+  report(1.0, "done");
+  return true;
+}
+
+}  // namespace trolley::pipeline

@@ -1,0 +1,206 @@
+// trolley-process: from a recorded run to the smoothed centre line and track parameters.
+//   trolley-process run RUN -o OUT [--calibration CAL] [--config CFG] [--quiet]
+// Exit codes: 0 products written; 1 the run cannot be processed (unreadable, empty, missing
+// channel, no GPS); 2 usage or configuration error (unknown key, bad value, missing file).
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "processing/calibration/calibration.hpp"
+#include "processing/pipeline/config.hpp"
+#include "processing/pipeline/load.hpp"
+#include "processing/pipeline/process.hpp"
+#include "processing/pipeline/retime.hpp"
+#include "processing/products/report.hpp"
+#include "trolley/version.hpp"
+
+namespace fs = std::filesystem;
+using namespace trolley;
+
+namespace {
+
+constexpr const char* kUsage =
+    "usage: trolley-process run RUN -o OUT [--calibration CAL] [--config CFG] [--raw] [--quiet]\n"
+    "\n"
+    "Processes a run directory (as written by trolleyd or trolley-sim log) and writes to OUT:\n"
+    "  epochs.csv    one row per filter epoch: smoothed centre line and track parameters with sigma\n"
+    "  track.csv     the same resampled at equidistant chainage (products.resample_step_m)\n"
+    "  summary.json  inputs, counts, timing quality, passes, rejected observations\n"
+    "  report.html   self-contained charts of plan, height, cant, twist, gauge, gradient\n"
+    "\n"
+    "  --calibration CAL  calibration.toml to use instead of the run's snapshot\n"
+    "  --config CFG       processing configuration (config/processing.example.toml); defaults\n"
+    "                     are the thesis's values (Tables 6-2, 6-3)\n"
+    "  --quiet            no progress bar\n"
+    "  --raw              also write raw_adc.csv and raw_gps.csv: the reconstructed measurements\n"
+    "                     before filtering (cant, gauge, gradient) and the GPS positions reduced\n"
+    "                     to the centre line\n"
+    "\n"
+    "exit codes: 0 ok, 1 the run cannot be processed, 2 usage or configuration error\n";
+
+// A progress bar on a terminal, nothing otherwise.
+class Progress {
+ public:
+  explicit Progress(bool enabled) : on_(enabled && isatty(STDERR_FILENO)) {}
+  void operator()(double f, const char* stage) {
+    if (!on_) return;
+    const int w = 40, k = static_cast<int>(f * w + 0.5);
+    std::fprintf(stderr, "\r[%.*s%*s] %3d%% %-12s", k, "########################################", w - k, "",
+                 static_cast<int>(f * 100 + 0.5), stage);
+    if (f >= 1.0) std::fputc('\n', stderr);
+    std::fflush(stderr);
+  }
+  void done() {
+    if (on_) std::fputc('\n', stderr);
+  }
+
+ private:
+  bool on_;
+};
+
+int fail(int code, const std::string& msg) {
+  std::fprintf(stderr, "trolley-process: %s\n", msg.c_str());
+  return code;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> a(argv + 1, argv + argc);
+  if (a.empty() || a[0] == "--help" || a[0] == "-h" || a[0] == "help") {
+    std::fputs(kUsage, a.empty() ? stderr : stdout);
+    return a.empty() ? 2 : 0;
+  }
+  if (a[0] == "--version") {
+    std::printf("trolley-process %s\n", kVersion);
+    return 0;
+  }
+  if (a[0] != "run") return fail(2, "unknown command '" + a[0] + "' (try --help)");
+  std::string run_dir, out_dir, cal_path, cfg_path;
+  bool quiet = false, raw = false;
+  for (size_t i = 1; i < a.size(); ++i) {
+    auto value = [&](std::string& dst) {
+      if (i + 1 >= a.size()) return false;
+      dst = a[++i];
+      return true;
+    };
+    if (a[i] == "--help" || a[i] == "-h") {
+      std::fputs(kUsage, stdout);
+      return 0;
+    } else if (a[i] == "-o" || a[i] == "--output") {
+      if (!value(out_dir)) return fail(2, a[i] + " needs a directory");
+    } else if (a[i] == "--calibration") {
+      if (!value(cal_path)) return fail(2, "--calibration needs a file");
+    } else if (a[i] == "--config") {
+      if (!value(cfg_path)) return fail(2, "--config needs a file");
+    } else if (a[i] == "--raw") {
+      raw = true;
+    } else if (a[i] == "--quiet" || a[i] == "-q") {
+      quiet = true;
+    } else if (!a[i].empty() && a[i][0] == '-') {
+      return fail(2, "unknown option " + a[i]);
+    } else if (run_dir.empty()) {
+      run_dir = a[i];
+    } else {
+      return fail(2, "more than one run given: " + a[i]);
+    }
+  }
+  if (run_dir.empty() || out_dir.empty()) return fail(2, "run needs RUN and -o OUT (try --help)");
+
+  pipeline::ProcessingConfig cfg;
+  if (!cfg_path.empty()) {
+    auto r = pipeline::load_config(cfg_path);
+    if (!r.ok) return fail(2, r.error);
+    cfg = r.config;
+  }
+  const auto t_start = std::chrono::steady_clock::now();
+  Progress bar(!quiet);
+  pipeline::RawRun run;
+  std::string err;
+  if (!fs::is_directory(run_dir)) return fail(1, run_dir + ": not a run directory");
+  if (!pipeline::load_run(run_dir, run, err, [&](double f) { bar(0.3 * f, "load"); })) return fail(1, err);
+
+  calibration::ParseResult cal;
+  if (!cal_path.empty()) {
+    cal = calibration::load(cal_path);
+  } else if (run.manifest_ok && !run.manifest.calibration_snapshot.empty()) {
+    cal = calibration::parse(run.manifest.calibration_snapshot, run_dir + "/manifest.json:calibration_snapshot");
+  } else {
+    bar.done();
+    return fail(2, run_dir + ": the run holds no calibration snapshot" +
+                       (run.manifest_ok ? std::string() : " (manifest: " + run.manifest_error + ")") +
+                       "; give --calibration");
+  }
+  if (!cal.ok) {
+    bar.done();
+    return fail(2, cal.error);
+  }
+
+  nlohmann::json timing_summary;
+  auto time_map = pipeline::build_time_map(run, timing_summary, err);
+  if (!time_map) {
+    bar.done();
+    return fail(1, err);
+  }
+  pipeline::ProcessResult res;
+  if (!pipeline::process_run(run, cal.calibration, cfg, *time_map, res, err,
+                             [&](double f, const char* s) { bar(0.3 + 0.65 * f, s); })) {
+    bar.done();
+    return fail(1, err);
+  }
+
+  std::error_code ec;
+  fs::create_directories(out_dir, ec);
+  if (ec) return fail(1, out_dir + ": " + ec.message());
+  nlohmann::json summary = res.summary;
+  summary["run"] = {{"dir", fs::absolute(run_dir).string()},
+                    {"name", run.manifest.run_name},
+                    {"software_version_of_run", run.manifest.software_version},
+                    {"interrupted", run.manifest.interrupted}};
+  summary["calibration_source"] = cal_path.empty() ? "run manifest snapshot" : cal_path;
+  summary["config_source"] = cfg_path.empty() ? "defaults (thesis Tables 6-2, 6-3)" : cfg_path;
+  summary["timing"] = timing_summary;
+  summary["records_by_type"] = run.records_by_type;
+  summary["nmea"] = {{"bytes", run.nmea.bytes}, {"sentences", run.nmea.sentences}, {"trusted", run.nmea.trusted},
+                     {"checksum_errors", run.nmea.checksum_errors}, {"other_frame_errors", run.nmea.other_frame_errors},
+                     {"decode_errors", run.nmea.decode_errors}, {"epochs", run.nmea.epochs}};
+  summary["log"] = {{"good_records", run.read_stats.good_records}, {"corrupt_spans", run.read_stats.corrupt_spans},
+                    {"truncated_tail_bytes", run.read_stats.truncated_tail_bytes},
+                    {"segments", run.read_stats.segments}, {"gap_records_lost", run.gap_records_lost}};
+  summary["markers"] = nlohmann::json::array();
+  for (const auto& [t, text] : run.markers) {
+    Duration s;
+    auto g = time_map->to_gps(t, &s);
+    summary["markers"].push_back({{"t_gps_s", g ? g->seconds() : NAN}, {"text", text}});
+  }
+  summary["device_events"] = run.device_events.size();
+  summary["wall_time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+
+  const fs::path out(out_dir);
+  if (!res.epochs.write_csv((out / "epochs.csv").string(), err, 15)) return fail(1, err);
+  if (!res.track.write_csv((out / "track.csv").string(), err, 15)) return fail(1, err);
+  if (raw && (!res.raw_adc.write_csv((out / "raw_adc.csv").string(), err, 15) ||
+              !res.raw_gps.write_csv((out / "raw_gps.csv").string(), err, 15)))
+    return fail(1, err);
+  {
+    std::ofstream f(out / "summary.json");
+    f << summary.dump(2) << "\n";
+    if (!f) return fail(1, (out / "summary.json").string() + ": cannot write");
+  }
+  // Key figures for the report's table.
+  nlohmann::json key = {{"run", run.manifest.run_name}, {"epochs", res.epochs.rows()},
+                        {"passes", res.summary["passes"].size()}, {"gps epochs used", res.summary["gps_epochs_used"]},
+                        {"timing", timing_summary.value("method", "")}, {"software", kVersion}};
+  products::ReportInput ri{run.manifest.run_name.empty() ? run_dir : run.manifest.run_name, &res.track, key};
+  if (!products::write_report((out / "report.html").string(), ri, products::report_assets_dir(), err)) return fail(1, err);
+  bar.done();
+  std::printf("%s\n%s\n%s\n%s\n", (out / "epochs.csv").c_str(), (out / "track.csv").c_str(),
+              (out / "summary.json").c_str(), (out / "report.html").c_str());
+  return 0;
+}
