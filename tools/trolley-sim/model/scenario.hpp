@@ -100,7 +100,7 @@ struct OdometerModel {
   uint32_t pulses_per_rev = 2000;      ///< x4 quadrature = counts per revolution 8000
   double radius_error_left = 2e-4;     ///< relative scale error of the effective radius
   double radius_error_right = -1e-4;
-  double dirt_noise = 1e-4;            ///< relative random-walk of radius per sqrt(m)
+  double dirt_noise = 1e-5;            ///< relative random walk of the radius per sqrt(m)
   struct Slip { double t_s = 0; double duration_s = 0.5; double fraction = 0.2; int wheel = 0; };
   std::vector<Slip> slips;
 };
