@@ -1,0 +1,408 @@
+#include "tools/trolley-sim/devices/devices.hpp"
+
+#include <time.h>
+
+#include <atomic>
+#include <charconv>
+#include <csignal>
+#include <cstdio>
+#include <limits>
+#include <sstream>
+
+#include "timing/pps_socket.hpp"
+#include "tools/trolley-sim/devices/modbus_server.hpp"
+#include "tools/trolley-sim/devices/pty_port.hpp"
+#include "tools/trolley-sim/devices/registers.hpp"
+
+namespace trolley::sim::devices {
+
+/// The PPS output: one datagram per edge, stamped with the edge time (host CLOCK_MONOTONIC,
+/// domain "simulated" = host monotonic per timing/pps_socket.hpp) so that socket latency does
+/// not enter the time the receiver logs.
+class PpsOutput {
+ public:
+  explicit PpsOutput(const std::string& path) : sender_(path) {}
+  bool ok() const { return sender_.ok(); }
+  bool send(const PpsOut& e) {
+    timing::PpsDatagram d;
+    d.sequence = e.sequence;
+    d.assert_edge = e.assert_edge;
+    d.domain = timing::PpsClockDomain::Simulated;
+    d.stamp_ns = e.t_host_edge.ns();
+    return sender_.send(d);
+  }
+
+ private:
+  timing::PpsSocketSender sender_;
+};
+
+namespace {
+
+constexpr HostTime kNever = HostTime::from_ns(std::numeric_limits<int64_t>::max());
+std::atomic<bool> g_signalled{false};
+
+extern "C" void on_stop_signal(int) { g_signalled.store(true); }
+
+timespec to_timespec(HostTime t) {
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(t.ns() / 1'000'000'000);
+  ts.tv_nsec = static_cast<long>(t.ns() % 1'000'000'000);
+  return ts;
+}
+
+bool stop_now(const std::stop_token& stop) { return stop.stop_requested() || g_signalled.load(); }
+
+/// Sleeps until `t` on CLOCK_MONOTONIC (absolute), in slices of at most 50 ms so that a stop is
+/// noticed promptly. False if stopped first.
+bool sleep_until(HostTime t, const std::stop_token& stop) {
+  for (;;) {
+    if (stop_now(stop)) return false;
+    const HostTime now = host_now();
+    if (now >= t) return true;
+    const HostTime slice = std::min(t, now + Duration::from_ms(50));
+    const timespec ts = to_timespec(slice);
+    ::clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
+  }
+}
+
+template <class T>
+bool parse_number(std::string_view s, T& out) {
+  const auto r = std::from_chars(s.data(), s.data() + s.size(), out);
+  return r.ec == std::errc() && r.ptr == s.data() + s.size();
+}
+
+}  // namespace
+
+DevicesOptions options_from_scenario(const Scenario& scenario) {
+  DevicesOptions o;
+  o.gps_link = scenario.devices.gps_link;
+  o.gps_baud = scenario.gps.baud;
+  o.modbus_host = scenario.devices.modbus_host;
+  o.modbus_port = scenario.devices.modbus_port;
+  o.pps_socket = scenario.devices.pps_socket;
+  return o;
+}
+
+std::string_view devices_usage() {
+  return "  --gps-link PATH      pty symlink of the GPS receiver (scenario [devices] gps_link)\n"
+         "  --gps-baud N         line rate the NMEA bytes are paced at (scenario [gps] baud)\n"
+         "  --modbus-host HOST   Modbus TCP listen address (default 127.0.0.1)\n"
+         "  --modbus-port N      ADC (and counter) module port, 0 = any free (default 1502)\n"
+         "  --odometer-port N    counter module on its own port (default: shares modbus-port)\n"
+         "  --pps-socket PATH    Unix datagram socket the PPS receiver has bound\n"
+         "  --lead-ms N          scenario starts N ms after start-up (default 500)\n"
+         "  --verbose            print every fault as it is applied\n";
+}
+
+bool parse_devices_args(std::span<const std::string> args, DevicesOptions& o, std::string& error) {
+  for (size_t i = 0; i < args.size(); ++i) {
+    std::string key = args[i];
+    std::string value;
+    bool have_value = false;
+    if (const auto eq = key.find('='); eq != std::string::npos) {
+      value = key.substr(eq + 1);
+      key = key.substr(0, eq);
+      have_value = true;
+    }
+    if (key == "--verbose") {
+      o.verbose = true;
+      continue;
+    }
+    auto take = [&]() -> bool {
+      if (have_value) return true;
+      if (i + 1 >= args.size()) {
+        error = key + ": missing value";
+        return false;
+      }
+      value = args[++i];
+      return true;
+    };
+    auto port = [&](uint16_t& out) -> bool {
+      if (!take()) return false;
+      if (!parse_number(value, out)) {
+        error = key + ": not a port number: " + value;
+        return false;
+      }
+      return true;
+    };
+    if (key == "--gps-link") {
+      if (!take()) return false;
+      o.gps_link = value;
+    } else if (key == "--gps-baud") {
+      if (!take()) return false;
+      if (!parse_number(value, o.gps_baud) || o.gps_baud == 0) {
+        error = key + ": not a baud rate: " + value;
+        return false;
+      }
+    } else if (key == "--modbus-host") {
+      if (!take()) return false;
+      o.modbus_host = value;
+    } else if (key == "--modbus-port") {
+      if (!port(o.modbus_port)) return false;
+    } else if (key == "--odometer-port") {
+      if (!port(o.odometer_port)) return false;
+    } else if (key == "--pps-socket") {
+      if (!take()) return false;
+      o.pps_socket = value;
+    } else if (key == "--lead-ms") {
+      if (!take()) return false;
+      int64_t ms = 0;
+      if (!parse_number(value, ms) || ms < 0) {
+        error = key + ": not a non-negative number of ms: " + value;
+        return false;
+      }
+      o.lead = Duration::from_ms(ms);
+    } else {
+      error = key + ": unknown option";
+      return false;
+    }
+  }
+  return true;
+}
+
+// ---- DeviceSet ---------------------------------------------------------------------------------
+
+DeviceSet::DeviceSet(DevicesOptions opts) : opts_(std::move(opts)) {}
+
+DeviceSet::~DeviceSet() { close(); }
+
+bool DeviceSet::open(std::string& error) {
+  PtyPort::Config pc;
+  pc.name = "gps";
+  pc.link_path = opts_.gps_link;
+  pc.baud = opts_.gps_baud;
+  gps_ = std::make_unique<PtyPort>(pc);
+  if (!gps_->open(error)) return false;
+
+  const bool separate = opts_.odometer_port != 0 && opts_.odometer_port != opts_.modbus_port;
+  ModbusServer::Config mc;
+  mc.host = opts_.modbus_host;
+  mc.port = opts_.modbus_port;
+  mc.adc = true;
+  mc.counters = !separate;
+  modbus_ = std::make_unique<ModbusServer>(mc);
+  if (!modbus_->start(error)) {
+    error = "adc: " + error;
+    return false;
+  }
+  if (separate) {
+    mc.port = opts_.odometer_port;
+    mc.adc = false;
+    mc.counters = true;
+    odometer_ = std::make_unique<ModbusServer>(mc);
+    if (!odometer_->start(error)) {
+      error = "odometer: " + error;
+      return false;
+    }
+  }
+  pps_ = std::make_unique<PpsOutput>(opts_.pps_socket);
+  if (!pps_->ok()) {
+    error = "pps: cannot create a datagram socket for " + opts_.pps_socket;
+    return false;
+  }
+  return true;
+}
+
+void DeviceSet::close() {
+  if (gps_) gps_->close();
+  if (modbus_) modbus_->stop();
+  if (odometer_) odometer_->stop();
+}
+
+uint16_t DeviceSet::modbus_port() const { return modbus_ ? modbus_->port() : 0; }
+uint16_t DeviceSet::odometer_port() const {
+  if (odometer_) return odometer_->port();
+  return modbus_port();
+}
+std::string DeviceSet::gps_slave_path() const { return gps_ ? gps_->slave_path() : std::string(); }
+
+HostTime DeviceSet::next_serial_due() const { return gps_ ? gps_->next_due() : kNever; }
+
+void DeviceSet::service_serial(HostTime now) {
+  if (gps_) gps_->service(now);
+}
+
+void DeviceSet::apply(const Event& ev, PlayStats& st) {
+  ++st.events;
+  if (const auto* n = std::get_if<NmeaOut>(&ev)) {
+    ++st.nmea_messages;
+    gps_->send(n->t_host_first_byte, n->bytes);
+    gps_->service(host_now());
+  } else if (const auto* p = std::get_if<PpsOut>(&ev)) {
+    if (!pps_present_) {
+      ++st.pps_suppressed;
+    } else if (pps_->send(*p)) {
+      ++st.pps_sent;
+    } else {
+      ++st.pps_undelivered;
+    }
+  } else if (const auto* a = std::get_if<AdcOut>(&ev)) {
+    std::array<uint16_t, kAdcRegisters> counts{};
+    for (size_t i = 0; i < kAdcRegisters; ++i) counts[i] = adc_counts(a->volts[i]);
+    modbus_->set_adc(counts);
+    ++st.adc_updates;
+  } else if (const auto* o = std::get_if<OdoOut>(&ev)) {
+    (odometer_ ? *odometer_ : *modbus_).set_counters(counter_registers(o->counts));
+    ++st.odometer_updates;
+  } else if (const auto* f = std::get_if<DeviceFault>(&ev)) {
+    ++st.faults_applied;
+    if (opts_.verbose) {
+      std::fprintf(stderr, "trolley-sim devices: t_host %.3f s: %s %s", host_now().seconds(),
+                   device_name(f->device), fault_kind_name(f->kind));
+      if (f->kind == FaultKind::ModbusExceptionStart)
+        std::fprintf(stderr, " (code %u)", static_cast<unsigned>(f->exception_code));
+      std::fputc('\n', stderr);
+    }
+    if (f->device == kDeviceGps) {
+      if (f->kind == FaultKind::Disappear) gps_->disappear();
+      if (f->kind == FaultKind::Return) {
+        std::string error;
+        if (!gps_->reappear(error))
+          std::fprintf(stderr, "trolley-sim devices: gps: cannot return: %s\n", error.c_str());
+      }
+    } else if (f->device == kDevicePps) {
+      if (f->kind == FaultKind::Disappear) pps_present_ = false;
+      if (f->kind == FaultKind::Return) pps_present_ = true;
+    } else if (f->device == kDeviceAdc || f->device == kDeviceOdometer) {
+      const auto module = f->device == kDeviceAdc ? ModbusServer::kAdc : ModbusServer::kCounters;
+      ModbusServer& s = (module == ModbusServer::kCounters && odometer_) ? *odometer_ : *modbus_;
+      switch (f->kind) {
+        case FaultKind::Disappear: s.set_present(module, false); break;
+        case FaultKind::Return: s.set_present(module, true); break;
+        case FaultKind::ModbusTimeoutStart: s.set_timeout(module, true); break;
+        case FaultKind::ModbusTimeoutEnd: s.set_timeout(module, false); break;
+        case FaultKind::ModbusExceptionStart:
+          // An exception window without a code answers 4 (server device failure).
+          s.set_exception(module, f->exception_code != 0 ? f->exception_code : 4);
+          break;
+        case FaultKind::ModbusExceptionEnd: s.set_exception(module, 0); break;
+      }
+    }
+  }
+}
+
+std::string DeviceSet::describe() const {
+  std::ostringstream s;
+  s << "gps: " << opts_.gps_link << " -> " << gps_slave_path() << ", " << opts_.gps_baud
+    << " baud 8N1 (paced)\n";
+  s << "adc: modbus tcp " << opts_.modbus_host << ":" << modbus_port()
+    << ", input registers 0..7 (FC 4), ADAM-6017 counts\n";
+  s << "odometer: modbus tcp " << opts_.modbus_host << ":" << odometer_port()
+    << ", holding registers 0..7 (FC 3), ADAM-6051 32-bit counters low word first\n";
+  s << "pps: datagrams to " << opts_.pps_socket << "\n";
+  return s.str();
+}
+
+std::string DeviceSet::summary() const {
+  std::ostringstream s;
+  if (gps_) {
+    const auto& g = gps_->stats();
+    s << "gps: " << g.messages << " messages, " << g.bytes_written << " bytes written, "
+      << g.bytes_dropped_absent << " dropped while absent, " << g.bytes_dropped_overrun
+      << " dropped (no reader/overrun), " << g.disappearances << " disappearances, max chunk lateness "
+      << static_cast<double>(g.max_late_ns) * 1e-6 << " ms\n";
+  }
+  auto server = [&s](const char* name, const ModbusServer& m) {
+    const auto st = m.stats();
+    s << name << ": " << st.connections << " connections, " << st.requests << " requests, "
+      << st.replies << " replies, " << st.exceptions_injected << " exceptions injected, "
+      << st.timeouts_injected << " unanswered (timeout), " << st.closed_absent
+      << " closed (absent), " << st.receive_errors << " receive errors\n";
+  };
+  if (modbus_) server(odometer_ ? "modbus adc" : "modbus adc+odometer", *modbus_);
+  if (odometer_) server("modbus odometer", *odometer_);
+  return s.str();
+}
+
+// ---- player ------------------------------------------------------------------------------------
+
+PlayStats play(EventSource& source, DeviceSet& devices, std::stop_token stop) {
+  PlayStats st;
+  Event ev;
+  bool have = source.next(ev);
+  for (;;) {
+    const HostTime t_event = have ? event_time(ev) : kNever;
+    const HostTime t_serial = devices.next_serial_due();
+    const HostTime t = std::min(t_event, t_serial);
+    if (t == kNever) break;  // scenario over, line drained
+    if (!sleep_until(t, stop)) {
+      st.stopped = true;
+      break;
+    }
+    const HostTime now = host_now();
+    if (t_serial <= t_event) {
+      devices.service_serial(now);
+      continue;
+    }
+    const int64_t late = (now - t_event).ns();
+    if (late > 2'000'000) ++st.late_events;
+    st.max_late_ns = std::max(st.max_late_ns, late);
+    devices.apply(ev, st);
+    have = source.next(ev);
+  }
+  return st;
+}
+
+namespace {
+class SimulationSource final : public EventSource {
+ public:
+  SimulationSource(const Scenario& s, uint64_t seed, HostTime origin) : sim_(s, seed, origin) {}
+  bool next(Event& ev) override { return sim_.next(ev); }
+
+ private:
+  Simulation sim_;
+};
+}  // namespace
+
+std::unique_ptr<EventSource> make_simulation_source(const Scenario& scenario, uint64_t seed,
+                                                    HostTime host_origin) {
+  return std::make_unique<SimulationSource>(scenario, seed, host_origin);
+}
+
+int run_devices(const Scenario& scenario, uint64_t seed, const DevicesOptions& opts,
+                std::stop_token stop) {
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  struct sigaction old_term {}, old_int {};
+  ::sigaction(SIGTERM, &sa, &old_term);
+  ::sigaction(SIGINT, &sa, &old_int);
+  g_signalled = false;
+
+  int rc = 0;
+  {
+    DeviceSet devices(opts);
+    std::string error;
+    if (!devices.open(error)) {
+      std::fprintf(stderr, "trolley-sim devices: %s\n", error.c_str());
+      rc = 1;
+    } else {
+      std::fprintf(stderr, "trolley-sim devices: scenario %s, seed %llu\n%s",
+                   scenario.name.c_str(), static_cast<unsigned long long>(seed),
+                   devices.describe().c_str());
+      if (opts.on_ready) opts.on_ready(devices);
+      SimulationSource source(scenario, seed, host_now() + opts.lead);
+      const PlayStats st = play(source, devices, stop);
+      std::fprintf(stderr,
+                   "trolley-sim devices: %s after %llu events: %llu NMEA messages, %llu PPS sent "
+                   "(%llu undelivered, %llu suppressed), %llu ADC and %llu odometer updates, "
+                   "%llu faults, %llu late events (max %.3f ms)\n%s",
+                   st.stopped ? "stopped" : "scenario ended",
+                   static_cast<unsigned long long>(st.events),
+                   static_cast<unsigned long long>(st.nmea_messages),
+                   static_cast<unsigned long long>(st.pps_sent),
+                   static_cast<unsigned long long>(st.pps_undelivered),
+                   static_cast<unsigned long long>(st.pps_suppressed),
+                   static_cast<unsigned long long>(st.adc_updates),
+                   static_cast<unsigned long long>(st.odometer_updates),
+                   static_cast<unsigned long long>(st.faults_applied),
+                   static_cast<unsigned long long>(st.late_events),
+                   static_cast<double>(st.max_late_ns) * 1e-6, devices.summary().c_str());
+    }
+  }  // devices closed: symlink removed, servers stopped
+  ::sigaction(SIGTERM, &old_term, nullptr);
+  ::sigaction(SIGINT, &old_int, nullptr);
+  return rc;
+}
+
+}  // namespace trolley::sim::devices
