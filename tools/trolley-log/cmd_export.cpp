@@ -13,6 +13,7 @@
 #include "daq/log/reader.hpp"
 #include "daq/log/record_json.hpp"
 #include "tools/trolley-log/command.hpp"
+#include "tools/trolley-log/timing_retime.hpp"
 
 namespace trolley::logtool {
 namespace {
@@ -26,11 +27,13 @@ constexpr const char* kHelp =
     "  --json      JSON lines with the same flattened fields\n"
     "  --source S  only source S (numeric id or manifest name)\n"
     "  -o FILE     write to FILE instead of stdout\n"
+    "  --retime    add gps_retimed_ns, gps_retimed_sigma_ns, gps_retimed_bound_ns: the offline\n"
+    "              two-sided re-timing of `trolley-log timing` (empty when unknown)\n"
     "Exit 0, 1 if the run was damaged (the readable records are still exported), 2 on bad usage.\n";
 
 int export_cmd(const std::vector<std::string>& args) {
   std::string run, type_arg, source_arg, out_path;
-  bool json = false;
+  bool json = false, retime = false;
   for (size_t i = 0; i < args.size(); ++i) {
     const auto& a = args[i];
     auto value = [&]() -> std::optional<std::string> {
@@ -47,6 +50,8 @@ int export_cmd(const std::vector<std::string>& args) {
       json = false;
     } else if (a == "--json") {
       json = true;
+    } else if (a == "--retime") {
+      retime = true;
     } else if (a == "--type" || a == "--source" || a == "-o") {
       auto v = value();
       if (!v) return 2;
@@ -95,6 +100,11 @@ int export_cmd(const std::vector<std::string>& args) {
       return 2;
     }
   }
+  timing::OfflineTimeline timeline;
+  if (retime && !load_run_timeline(run, timeline, err)) {
+    std::fprintf(stderr, "trolley-log export: --retime: %s\n", err.c_str());
+    return 2;
+  }
   FILE* out = stdout;
   if (!out_path.empty() && !(out = std::fopen(out_path.c_str(), "w"))) {
     std::fprintf(stderr, "trolley-log export: %s: cannot open for writing\n", out_path.c_str());
@@ -116,6 +126,13 @@ int export_cmd(const std::vector<std::string>& args) {
     fields.emplace_back("source", h.source);
     fields.emplace_back("sequence", h.sequence);
     fields.emplace_back("flags", h.flags);
+    if (retime) {
+      const auto o = timeline.at(h.host_time);
+      const auto opt = [&](int64_t ns) { return o ? nlohmann::ordered_json(ns) : nlohmann::ordered_json(nullptr); };
+      fields.emplace_back("gps_retimed_ns", opt(o ? o->gps.ns() : 0));
+      fields.emplace_back("gps_retimed_sigma_ns", opt(o ? o->sigma.ns() : 0));
+      fields.emplace_back("gps_retimed_bound_ns", opt(o ? o->bound.ns() : 0));
+    }
     log::flatten_json(log::payload_to_json(h.type, v.payload), "", fields);
     if (json) {
       nlohmann::ordered_json j;

@@ -19,6 +19,7 @@
 #include "timing/offline.hpp"
 #include "timing/utc.hpp"
 #include "tools/trolley-log/command.hpp"
+#include "tools/trolley-log/timing_retime.hpp"
 
 namespace trolley::logtool {
 
@@ -152,6 +153,13 @@ bool load_run_timing(const std::string& run, RunTiming& out, std::string& error,
   for (const auto& x : msgs)
     if (x.src == out.gps_source) m.push_back(x.m);
   out.timeline = timing::OfflineTimeline::build(p, m);
+  return true;
+}
+
+bool load_run_timeline(const std::string& run, timing::OfflineTimeline& out, std::string& error) {
+  RunTiming rt;
+  if (!load_run_timing(run, rt, error)) return false;
+  out = std::move(rt.timeline);
   return true;
 }
 

@@ -137,6 +137,28 @@ TEST(TimingTrolleyLogCommand, TimingJsonOnALogWrittenByTheTest) {
   EXPECT_LT(j["records"]["live_minus_offline_rms_ns"].get<double>(), 5000.0);
   EXPECT_GE(j["live_model"]["states"].value("LOCKED", uint64_t{0}), 1u);
   EXPECT_EQ(j["live_model"]["steps"].get<uint64_t>(), 0u);
+
+  // export --retime: every marker record gets the offline time, within its bound of the truth.
+  const fs::path csv = dir.string() + ".jsonl";
+  const std::string ecmd = bin.string() + " export " + dir.string() + " --type marker --json --retime -o " + csv.string();
+  const int erc = std::system(ecmd.c_str());
+  ASSERT_TRUE(WIFEXITED(erc));
+  EXPECT_EQ(WEXITSTATUS(erc), 0);
+  std::ifstream lines(csv);
+  std::string line;
+  size_t n = 0, within = 0;
+  while (std::getline(lines, line)) {
+    const auto r = nlohmann::json::parse(line, nullptr, false);
+    ASSERT_FALSE(r.is_discarded());
+    ASSERT_FALSE(r["gps_retimed_ns"].is_null());
+    const HostTime t = HostTime::from_ns(r["host_time_ns"].get<int64_t>());
+    const int64_t err = r["gps_retimed_ns"].get<int64_t>() - run.truth(t).ns();
+    ++n;
+    if (std::llabs(err) <= r["gps_retimed_bound_ns"].get<int64_t>()) ++within;
+  }
+  EXPECT_GT(n, 5000u);
+  EXPECT_GE(static_cast<double>(within), 0.99 * static_cast<double>(n));
   fs::remove_all(dir);
   fs::remove(out);
+  fs::remove(csv);
 }
