@@ -110,5 +110,28 @@ int main(int argc, char** argv) {
     std::printf("holdover after %2d s (at %.2f s): |error| %8.0f ns, bound %8.0f ns%s\n", len, at, err, bound,
                 err <= bound ? "" : "  BOUND VIOLATED");
   }
+  {
+    // Cost of ClockDiscipline::to_gps(), called by the daemon on every record (LOCKED model).
+    const SyntheticRun r = make_synthetic_run([] {
+      SyntheticConfig c;
+      c.duration = Duration::from_s(120);
+      c.outage_length = Duration{};
+      return c;
+    }());
+    ClockDiscipline cd;
+    for (const auto& e : r.events) {
+      if (e.kind == SyntheticEvent::Pulse) cd.on_pps(e.edge);
+      if (e.kind == SyntheticEvent::Message) cd.on_time_message(e.message.arrival, e.message.reported, e.message.kind);
+      (void)cd.poll(e.t);
+    }
+    const HostTime t0 = r.events.back().t;
+    constexpr int kCalls = 5000000;
+    int64_t sink = 0;
+    const HostTime a = host_now();
+    for (int i = 0; i < kCalls; ++i) sink += cd.to_gps(t0 + Duration::from_ns(i)).gps.ns() & 1;
+    const Duration d = host_now() - a;
+    std::printf("to_gps: %.1f ns per call (%d calls, checksum %lld)\n", static_cast<double>(d.ns()) / kCalls, kCalls,
+                static_cast<long long>(sink));
+  }
   return 0;
 }
