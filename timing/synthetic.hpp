@@ -5,7 +5,8 @@
 // (1 + drift), anchored at (host0, gps0). Pulse k marks GPS second gps0 + k; its measured host
 // stamp is the true host instant plus Gaussian jitter, plus (for a fraction of pulses) a one-sided
 // latency spike. Some pulses are missing at random, and one outage removes all pulses for a
-// while (messages continue, as when the PPS wire is loose). A time message for each second
+// while (messages continue, as when the PPS wire is loose). Optionally the drift wanders
+// (random walk per second). A time message for each second
 // arrives after the true pulse with a uniform delay. Records are query instants at a fixed rate.
 #include <cstdint>
 #include <vector>
@@ -19,6 +20,9 @@ struct SyntheticConfig {
   uint64_t seed = 1;
   Duration duration = Duration::from_s(1200);
   double drift_ppm = 35.0;
+  /// Random walk of the drift, ppm per sqrt(s) (0: constant drift). A crystal in a slowly
+  /// warming box wanders by ~0.001..0.01 ppm/sqrt(s).
+  double drift_wander_ppm = 0.0;
   Duration jitter_sigma = Duration::from_us(2);
   double outlier_fraction = 0.001;
   Duration outlier_min = Duration::from_us(50);
@@ -49,6 +53,10 @@ struct SyntheticRun {
   GpsTime truth(HostTime t) const;
   /// Host instant of GPS time g (inverse of truth()).
   HostTime host_of(GpsTime g) const;
+  /// With drift wander: host instant of every whole GPS second since gps0, and the drift
+  /// (fraction) in the second that starts there. Empty for a constant drift.
+  std::vector<int64_t> second_host_ns;
+  std::vector<double> second_drift;
 };
 
 SyntheticRun make_synthetic_run(const SyntheticConfig& cfg);

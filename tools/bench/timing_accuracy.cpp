@@ -2,7 +2,8 @@
 // of issue 4: host clock +35 ppm, 2 us Gaussian PPS jitter, 0.1 % outlier pulses (latency
 // spikes 50 us..5 ms), 0.3 % missed pulses, one PPS outage, records at 20 Hz. Prints live and
 // offline error RMS and 99th percentile, holdover error after 10/30/60 s (from runs with an
-// outage of that length), and the fraction of records whose bound covers the true error.
+// outage of that length), and the fraction of records whose bound covers the true error; then
+// the same with a wandering drift (random walk 0.005 ppm/sqrt(s)), and the cost of to_gps().
 // Usage: timing_accuracy [seed] [duration_s]
 #include <algorithm>
 #include <cmath>
@@ -88,27 +89,31 @@ int main(int argc, char** argv) {
   std::printf("scenario: %.0f s, drift %+.1f ppm, jitter %.1f us, outliers %.2f %%, missed %.2f %%, seed %llu\n",
               sc.duration.seconds(), sc.drift_ppm, sc.jitter_sigma.seconds() * 1e6, sc.outlier_fraction * 100,
               sc.missed_fraction * 100, static_cast<unsigned long long>(sc.seed));
-  sc.outage_length = Duration::from_s(30);
-  const Figures f = run_once(sc);
-  std::printf("live    (LOCKED records, n=%zu): RMS %8.0f ns   p99 %8.0f ns\n", f.live.size(), rms(f.live), p99(f.live));
-  std::printf("offline (same records)        : RMS %8.0f ns   p99 %8.0f ns\n", rms(f.offline), p99(f.offline));
-  std::printf("bound coverage: live %.4f of %zu records with a time, offline %.4f of %zu (records %zu)\n",
-              static_cast<double>(f.live_cov) / static_cast<double>(f.live_known), f.live_known,
-              static_cast<double>(f.off_cov) / static_cast<double>(f.off_known), f.off_known, f.records);
-  for (int len : {10, 30, 60}) {
-    SyntheticConfig h = sc;
-    h.outage_length = Duration::from_s(len + 2);  // the pulse after `len` s is missing too
-    const Figures g = run_once(h);
-    double err = NAN, bound = NAN, at = 0;
-    for (size_t i = 0; i < g.holdover.size(); ++i)
-      if (g.holdover[i].first >= len && g.holdover[i].first < len + 0.1) {
-        err = g.holdover[i].second;
-        bound = g.holdover_bound[i];
-        at = g.holdover[i].first;
-        break;
-      }
-    std::printf("holdover after %2d s (at %.2f s): |error| %8.0f ns, bound %8.0f ns%s\n", len, at, err, bound,
-                err <= bound ? "" : "  BOUND VIOLATED");
+  for (double wander : {0.0, 0.005}) {
+    sc.drift_wander_ppm = wander;
+    if (wander > 0) std::printf("-- with drift wander %.3f ppm/sqrt(s) (random walk) --\n", wander);
+    sc.outage_length = Duration::from_s(30);
+    const Figures f = run_once(sc);
+    std::printf("live    (LOCKED records, n=%zu): RMS %8.0f ns   p99 %8.0f ns\n", f.live.size(), rms(f.live), p99(f.live));
+    std::printf("offline (same records)        : RMS %8.0f ns   p99 %8.0f ns\n", rms(f.offline), p99(f.offline));
+    std::printf("bound coverage: live %.4f of %zu records with a time, offline %.4f of %zu (records %zu)\n",
+                static_cast<double>(f.live_cov) / static_cast<double>(f.live_known), f.live_known,
+                static_cast<double>(f.off_cov) / static_cast<double>(f.off_known), f.off_known, f.records);
+    for (int len : {10, 30, 60}) {
+      SyntheticConfig h = sc;
+      h.outage_length = Duration::from_s(len + 2);  // the pulse after `len` s is missing too
+      const Figures g = run_once(h);
+      double err = NAN, bound = NAN, at = 0;
+      for (size_t i = 0; i < g.holdover.size(); ++i)
+        if (g.holdover[i].first >= len && g.holdover[i].first < len + 0.1) {
+          err = g.holdover[i].second;
+          bound = g.holdover_bound[i];
+          at = g.holdover[i].first;
+          break;
+        }
+      std::printf("holdover after %2d s (at %.2f s): |error| %8.0f ns, bound %8.0f ns%s\n", len, at, err, bound,
+                  err <= bound ? "" : "  BOUND VIOLATED");
+    }
   }
   {
     // Cost of ClockDiscipline::to_gps(), called by the daemon on every record (LOCKED model).

@@ -226,3 +226,22 @@ TEST(TimingClockModel, ToGpsIsConsistentUnderConcurrentUpdates) {
   EXPECT_GT(n.load(), 0);
   EXPECT_EQ(bad.load(), 0);
 }
+
+TEST(TimingClockModel, WanderingDriftStaysWithinBounds) {
+  // A drift random walk of 0.01 ppm/sqrt(s) (a crystal warming up): the bounds must still cover.
+  SyntheticConfig sc;
+  sc.seed = 7;
+  sc.duration = Duration::from_s(600);
+  sc.outage_start = Duration::from_s(300);
+  sc.drift_wander_ppm = 0.01;
+  const SyntheticRun run = make_synthetic_run(sc);
+  ASSERT_FALSE(run.second_drift.empty());
+  EXPECT_NE(run.second_drift.front(), run.second_drift.back());
+  ClockDiscipline cd;
+  const LiveEval ev = replay(run, cd);
+  EXPECT_LE(rms(ev.locked_err_ns), 5000.0);
+  ASSERT_FALSE(std::isnan(ev.holdover30_err_ns));
+  EXPECT_LE(std::fabs(ev.holdover30_err_ns), ev.holdover30_bound_ns);
+  EXPECT_GE(static_cast<double>(ev.covered), 0.99 * static_cast<double>(ev.known));
+  EXPECT_EQ(ev.steps, 0);
+}
