@@ -103,12 +103,13 @@ std::optional<PpsEdge> KernelPpsSource::wait(Duration timeout) {
       return std::nullopt;
     }
     if (!have_last_) {
-      // The first fetch shows the previous edges (possibly long ago): only a baseline, unless
-      // the edge is fresh (sequence 0 means none yet).
+      // The first fetch returns after one fresh edge; the other kind's stamp may be from long
+      // ago. Only the edge with the later stamp counts as new (sequence 0: none seen yet).
       have_last_ = true;
       last_ = r;
-      last_.assert_sequence = r.assert_sequence == 0 ? 0 : r.assert_sequence - 1;
-      last_.clear_sequence = r.clear_sequence == 0 ? 0 : r.clear_sequence - 1;
+      const bool assert_newer = r.clear_sequence == 0 || r.assert_time >= r.clear_time;
+      if (r.assert_sequence != 0 && assert_newer) last_.assert_sequence = r.assert_sequence - 1;
+      if (r.clear_sequence != 0 && !assert_newer) last_.clear_sequence = r.clear_sequence - 1;
     }
     std::optional<PpsEdge> a, c;
     if (r.assert_sequence != last_.assert_sequence) {

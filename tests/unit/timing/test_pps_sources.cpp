@@ -164,8 +164,7 @@ TEST(TimingPpsKernel, ThroughIoctlSeam) {
     EXPECT_EQ(e->raw_stamp_ns, mono_ns + kRealMinusMono);
     EXPECT_LE(std::llabs(e->t_host.ns() - mono_ns), e->conversion_uncertainty.ns());
   };
-  // First fetch: both sequences are "new" (the first fetch waits for an edge).
-  check(src.wait(Duration::from_s(2)), 40, false, 9 * s + s / 10);
+  // First fetch: only the fresher edge is new (the clear edge 40 is from before the start).
   check(src.wait(Duration::from_s(2)), 41, true, 10 * s);
   check(src.wait(Duration::from_s(2)), 42, true, 11 * s);  // after EINTR, retried
   check(src.wait(Duration::from_s(2)), 42, false, 11 * s + s / 10);
@@ -174,7 +173,7 @@ TEST(TimingPpsKernel, ThroughIoctlSeam) {
   EXPECT_FALSE(src.wait(Duration::from_s(2)));  // EIO
   EXPECT_NE(src.last_error().find("time_pps_fetch"), std::string::npos);
   EXPECT_FALSE(src.wait(Duration::from_ms(1)));  // ETIMEDOUT
-  EXPECT_EQ(src.stats().edges, 6u);
+  EXPECT_EQ(src.stats().edges, 5u);
   EXPECT_EQ(src.stats().missed_edges, 3u);  // clear 41, asserts 43 and 44
   EXPECT_EQ(src.stats().errors, 1u);
   EXPECT_EQ(src.stats().timeouts, 1u);
