@@ -85,6 +85,28 @@ TEST(TrolleyLogNmea, GpsdLogCommentsAreSkippedAndOffsetsPointAtTheDollar) {
   std::fclose(f);
 }
 
+TEST(TrolleyLogNmea, EveryGpsdSampleDecodesCompletely) {
+  // One object per sentence line of each log (comment lines excluded); all trusted except the
+  // deliberately collided GSV in isync.log, reported as truncated.
+  const char* logs[] = {"isync", "nmea-fuzzy-cases", "nmea-rtk", "polarx2", "skytraq-dgps", "ublox-zed-f9p-nmea"};
+  // grep -c '^\$' per log; isync + 1: its collided line holds two start characters
+  const size_t sentences[] = {135, 28, 244, 75, 1024, 1015};
+  for (size_t i = 0; i < std::size(logs); ++i) {
+    const auto lines = run_tool(std::string("../shared/data/external/gpsd/") + logs[i] + ".log");
+    EXPECT_EQ(lines.size(), sentences[i]) << logs[i];
+    int untrusted = 0;
+    for (const auto& j : lines) {
+      if (!j["trusted"].get<bool>()) {
+        ++untrusted;
+        EXPECT_EQ(j["checksum"], "truncated") << j.dump();
+      } else {
+        EXPECT_FALSE(j.contains("error")) << j.dump();
+      }
+    }
+    EXPECT_EQ(untrusted, i == 0 ? 1 : 0) << logs[i];
+  }
+}
+
 TEST(TrolleyLogNmea, ErrorsCarryAReason) {
   char path[] = "/tmp/trolley-nmea-XXXXXX";
   const int fd = mkstemp(path);
