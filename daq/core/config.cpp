@@ -402,6 +402,7 @@ std::optional<Config> parse_config(std::string_view text, const std::string& fil
     r.duration("pair_window_min_ms", cfg.timing.pair_min, 1e-3, 0, 999);
     r.duration("pair_window_max_ms", cfg.timing.pair_max, 1e-3, 1, 999);
     if (cfg.timing.pair_min >= cfg.timing.pair_max) r.error("pair_window_max_ms", "must be greater than pair_window_min_ms");
+    r.integer("lock_min_pulses", cfg.timing.lock_min_pulses, 2, 60);
     r.integer("leap_seconds", cfg.timing.leap_seconds, -1, 100);
     if (cfg.timing.leap_seconds >= 0) {
       const int table = timing::gps_minus_utc_at_utc(unix_now().ns() / 1'000'000'000 - 315964800);  // utc_count: since 1980-01-06

@@ -90,6 +90,10 @@ struct TimingConfig {
   /// table (timing/utc.hpp) disagrees for today, i.e. when a leap second was announced that
   /// this build does not know: the operator's statement is checked, never silently overridden.
   int leap_seconds = -1;
+  /// Consecutive accepted pulses before the clock model reports LOCKED. 4 at 1 Hz locks ~4 s
+  /// after the first pulse (the issue asks for LOCKED within 5 s); the model's own default of 10
+  /// is for the offline statistics, the live daemon needs to be ready sooner.
+  int lock_min_pulses = 4;
   int rt_priority = 0;
   int cpu = -1;
 };

@@ -32,6 +32,7 @@ TimingService::TimingService(const TimingConfig& cfg, ProxySink& pps_sink, Proxy
         timing::ClockModelConfig c;
         c.pairing.window_min = cfg.pair_min;
         c.pairing.window_max = cfg.pair_max;
+        c.lock_min_pulses = cfg.lock_min_pulses;
         return std::make_unique<Impl>(c);
       }()) {
   impl_->scratch.reserve(256);

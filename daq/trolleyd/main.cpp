@@ -12,7 +12,7 @@
 
 namespace {
 constexpr const char* kUsage =
-    "usage: trolleyd [--config FILE] [--data-dir DIR] [--socket PATH]\n"
+    "usage: trolleyd [--config FILE] [--data-dir DIR] [--socket PATH] [--calibration FILE]\n"
     "       trolleyd --check-config FILE\n"
     "       trolleyd --version | --help\n"
     "\n"
@@ -20,13 +20,14 @@ constexpr const char* kUsage =
     "  --check-config FILE  validate FILE and exit: 0 valid, 1 invalid (errors on stderr)\n"
     "  --data-dir DIR       override logging.data_dir\n"
     "  --socket PATH        override control.socket\n"
+    "  --calibration FILE   override daemon.calibration\n"
     "Exit codes: 0 clean shutdown, 1 configuration error, 2 start-up failure, 64 usage.\n";
 }
 
 int main(int argc, char** argv) {
   using namespace trolley::daq;
   std::string config_path = "/etc/trolley/trolleyd.toml";
-  std::string check, data_dir, socket;
+  std::string check, data_dir, socket, calibration;
   std::vector<std::string> args(argv + 1, argv + argc);
   for (size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
@@ -41,6 +42,7 @@ int main(int argc, char** argv) {
     else if (a == "--check-config") value(check);
     else if (a == "--data-dir") value(data_dir);
     else if (a == "--socket") value(socket);
+    else if (a == "--calibration") value(calibration);
     else if (a == "--version") {
       std::printf("trolleyd %s\n", trolley::kVersion);
       return 0;
@@ -76,6 +78,7 @@ int main(int argc, char** argv) {
   }
   if (!data_dir.empty()) cfg->logging.data_dir = data_dir;
   if (!socket.empty()) cfg->control.socket = socket;
+  if (!calibration.empty()) cfg->daemon.calibration = calibration;
   Daemon::prepare_signals();
   Daemon d(std::move(*cfg));
   std::string error;

@@ -1,0 +1,237 @@
+// Simulated trolley -> trolleyd -> run. The devices (GPS on a pty, ADC + odometer on a Modbus TCP
+// server, PPS on the Unix datagram socket) are played in this process by trolley::simdevices from
+// a short scenario; trolleyd runs as its own process with a configuration pointing at them. A
+// second generator with the same scenario, seed and host origin is the truth: its bytes and its
+// host clock model (gps_of_host) are what the run is compared with.
+#include <thread>
+
+#include "harness.hpp"
+#include "tools/trolley-sim/devices/devices.hpp"
+#include "tools/trolley-sim/model/events.hpp"
+#include "tools/trolley-sim/model/scenario.hpp"
+
+using namespace daemon_test;
+using trolley::Duration;
+using trolley::GpsTime;
+using trolley::HostTime;
+using trolley::log::RecordType;
+namespace simd = trolley::sim::devices;
+
+namespace {
+
+constexpr uint64_t kSeed = 7;
+constexpr double kAdcRateHz = 20.0;
+constexpr double kOdoRateHz = 20.0;
+
+struct SimRun {
+  TempDir dir;
+  trolley::sim::Scenario scenario;
+  std::unique_ptr<simd::DeviceSet> devices;
+  std::unique_ptr<Daemon> daemon;
+  fs::path sock, data;
+  HostTime origin;
+  json status_at_end;
+  simd::PlayStats play_stats;
+
+  bool setup(const std::string& scenario_file, std::string& error) {
+    auto sc = trolley::sim::load_scenario(scenario_file, error);
+    if (!sc) return false;
+    scenario = *sc;
+    simd::DevicesOptions o = simd::options_from_scenario(scenario);
+    o.gps_link = (dir.path / "gps").string();
+    o.pps_socket = (dir.path / "pps.sock").string();
+    o.modbus_host = "127.0.0.1";
+    o.modbus_port = 0;  // any free port
+    devices = std::make_unique<simd::DeviceSet>(o);
+    if (!devices->open(error)) return false;
+    sock = dir.path / "control.sock";
+    data = dir.path / "runs";
+    const std::string port = std::to_string(devices->modbus_port());
+    const fs::path cfg = dir.path / "trolleyd.toml";
+    write_text(cfg, "[daemon]\nmlockall = false\nsimulated = true\nstatus_interval_s = 0.5\n"
+                    "[control]\nsocket = \"" + sock.string() + "\"\n"
+                    "[logging]\ndata_dir = \"" + data.string() + "\"\nmin_free_disk_mib = 1\n"
+                    "[timing]\npps = \"socket\"\npps_path = \"" + o.pps_socket + "\"\n"
+                    "[[sensor]]\nname = \"gps0\"\nkind = \"nmea-gps\"\ndevice = \"" + o.gps_link +
+                    "\"\nbaud = " + std::to_string(o.gps_baud) + "\n"
+                    "[[sensor]]\nname = \"adc\"\nkind = \"adc-modbus\"\nhost = \"127.0.0.1\"\nport = " + port +
+                    "\nrate_hz = " + std::to_string(kAdcRateHz) + "\n"
+                    "[[sensor]]\nname = \"odo\"\nkind = \"odometer-modbus\"\nhost = \"127.0.0.1\"\nport = " + port +
+                    "\nrate_hz = " + std::to_string(kOdoRateHz) + "\n");
+    daemon = std::make_unique<Daemon>(cfg, sock, dir.path / "trolleyd.log");
+    if (!daemon->wait_ready()) {
+      error = "trolleyd did not come up:\n" + daemon->log();
+      return false;
+    }
+    return true;
+  }
+
+  /// Starts recording, plays the whole scenario in real time, stops. Returns the run dir.
+  fs::path record(const std::string& name) {
+    EXPECT_EQ(daemon->ctl({{"cmd", "start"}, {"name", name}})["ok"], true);
+    origin = trolley::host_now() + Duration::from_ms(1500);
+    auto source = simd::make_simulation_source(scenario, kSeed, origin);
+    std::jthread player([&](std::stop_token st) { play_stats = simd::play(*source, *devices, st); });
+    player.join();
+    std::this_thread::sleep_for(std::chrono::milliseconds(700));  // last records through the rings
+    status_at_end = daemon->ctl({{"cmd", "status"}});
+    json stop = daemon->ctl({{"cmd", "stop"}});
+    EXPECT_EQ(stop["ok"], true) << stop.dump();
+    EXPECT_EQ(stop["lost_records"], 0);
+    return data / name;
+  }
+
+  const json& sensor_status(const std::string& name) const {
+    static const json none = json::object();
+    for (const auto& s : status_at_end["sensors"]) {
+      if (s["name"] == name) return s;
+    }
+    return none;
+  }
+};
+
+uint16_t source_of(const RunContent& c, const std::string& name) {
+  for (const auto& s : c.manifest.sources) {
+    if (s.name == name) return s.id;
+  }
+  return 0xFFFF;
+}
+
+}  // namespace
+
+TEST(DaemonSim, EndToEndRecordMatchesTheSimulatedTrolley) {
+  SimRun r;
+  std::string error;
+  ASSERT_TRUE(r.setup("tests/integration/daemon/e2e-short.toml", error)) << error;
+  const fs::path run = r.record("e2e");
+  RunContent c = read_run(run);
+  ASSERT_TRUE(c.stats.clean());
+  EXPECT_EQ(c.by_type[RecordType::Gap], 0u) << "no record may be lost";
+  const uint16_t gps = source_of(c, "gps0"), adc = source_of(c, "adc"), odo = source_of(c, "odo"),
+                 pps = source_of(c, "pps");
+  ASSERT_NE(gps, 0xFFFF);
+  ASSERT_NE(pps, 0xFFFF);
+
+  // Truth: the same generator. Its NMEA bytes must arrive in the run byte for byte, in order.
+  trolley::sim::Simulation truth(r.scenario, kSeed, r.origin);
+  std::string sent_nmea;
+  uint64_t pulses = 0;
+  trolley::sim::Event ev;
+  while (truth.next(ev)) {
+    if (auto* n = std::get_if<trolley::sim::NmeaOut>(&ev)) sent_nmea += n->bytes;
+    if (auto* p = std::get_if<trolley::sim::PpsOut>(&ev)) pulses += p->assert_edge ? 1 : 0;
+  }
+  std::string got_nmea;
+  uint64_t adc_frames = 0, odo_samples = 0, pps_events = 0, time_msgs = 0, fixes = 0;
+  HostTime first_pulse, locked_at;
+  uint64_t checked_adc = 0;
+  int64_t worst_adc_ns = 0;
+  for (size_t i = 0; i < c.headers.size(); ++i) {
+    const auto& h = c.headers[i];
+    const auto& p = c.payloads[i];
+    EXPECT_TRUE(h.flags & trolley::log::kFlagSimulated);
+    if (h.source == gps && h.type == RecordType::RawBytes) got_nmea.append(reinterpret_cast<const char*>(p.data()), p.size());
+    if (h.source == gps && h.type == RecordType::TimeMessage) ++time_msgs;
+    if (h.source == gps && h.type == RecordType::GpsFix) ++fixes;
+    if (h.source == odo && h.type == RecordType::OdometerSample) ++odo_samples;
+    if (h.source == pps && h.type == RecordType::PpsEvent) {
+      trolley::log::PpsEvent e;
+      ASSERT_TRUE(trolley::log::PpsEvent::decode(p, e));
+      if (e.assert_edge) {
+        ++pps_events;
+        if (first_pulse.ns() == 0) first_pulse = h.host_time;
+      }
+    }
+    if (h.type == RecordType::ClockModel && locked_at.ns() == 0) {
+      trolley::log::ClockModelState m;
+      ASSERT_TRUE(trolley::log::ClockModelState::decode(p, m));
+      if (m.state == trolley::log::ClockState::Locked) locked_at = h.host_time;
+    }
+    if (h.source == adc && h.type == RecordType::AdcFrame) {
+      ++adc_frames;
+      if (locked_at.ns() != 0 && h.host_time > locked_at && h.gps_time_ns != trolley::kUnknownTimeNs) {
+        const int64_t err = h.gps_time_ns - truth.gps_of_host(h.host_time).ns();
+        worst_adc_ns = std::max(worst_adc_ns, std::abs(err));
+        ++checked_adc;
+      }
+    }
+  }
+  EXPECT_EQ(got_nmea, sent_nmea) << "GPS bytes differ from what the receiver sent";
+  const double epochs = static_cast<double>(pulses);
+  // Every epoch's fix, and at least the GGA/RMC/ZDA/PJK time messages of each (GST carries none).
+  EXPECT_NEAR(static_cast<double>(fixes), epochs, 1.0);
+  EXPECT_GE(time_msgs, 3 * pulses);
+  EXPECT_EQ(pps_events, pulses) << "every simulated pulse logged";
+  const double dur = (c.manifest.stop_host - c.manifest.start_host).seconds();
+  // ADC and odometer: rate x duration within 0.5 % (+1 for the phase of start and stop).
+  EXPECT_NEAR(static_cast<double>(adc_frames), kAdcRateHz * dur, 0.005 * kAdcRateHz * dur + 1) << dur;
+  EXPECT_NEAR(static_cast<double>(odo_samples), kOdoRateHz * dur, 0.005 * kOdoRateHz * dur + 1) << dur;
+  // LOCKED within 5 s of the first pulse.
+  ASSERT_NE(first_pulse.ns(), 0);
+  ASSERT_NE(locked_at.ns(), 0) << "clock never locked";
+  EXPECT_LE((locked_at - first_pulse).seconds(), 5.0);
+  // GPS time tags of ADC frames within 1 ms of the simulator's truth once locked.
+  EXPECT_GT(checked_adc, static_cast<uint64_t>(kAdcRateHz * 5));
+  EXPECT_LT(worst_adc_ns, 1'000'000) << "worst ADC GPS tag error " << worst_adc_ns << " ns";
+  // Status while recording had live rates and no errors.
+  EXPECT_EQ(r.sensor_status("adc")["errors"], 0);
+  EXPECT_NEAR(r.sensor_status("adc")["rate_hz"].get<double>(), kAdcRateHz, 2.0);
+  EXPECT_EQ(r.status_at_end["clock"]["state"], "locked");
+}
+
+TEST(DaemonSim, DeviceFaultsAreCountedReportedAndRecoveredFrom) {
+  // e2e-faults: garbage bursts and bad checksums on the GPS line, the GPS pty disappears at
+  // t = 6 s for 3 s, the Modbus ADC server goes away at t = 11 s for 3 s, odometer requests go
+  // unanswered at t = 15 s for 1.5 s.
+  SimRun r;
+  std::string error;
+  ASSERT_TRUE(r.setup("tests/integration/daemon/e2e-faults.toml", error)) << error;
+  const fs::path run = r.record("faults");
+  RunContent c = read_run(run);
+  ASSERT_TRUE(c.stats.clean());
+  EXPECT_EQ(c.by_type[RecordType::Gap], 0u);
+  const uint16_t gps = source_of(c, "gps0"), adc = source_of(c, "adc"), odo = source_of(c, "odo");
+  const HostTime t0 = r.origin;
+  auto at = [&](double s) { return t0 + Duration::from_seconds(s); };
+  bool gps_disconnected = false, gps_reconnected = false, adc_failed = false;
+  HostTime gps_down;
+  std::vector<HostTime> adc_times, gps_raw_times, odo_times;
+  for (size_t i = 0; i < c.headers.size(); ++i) {
+    const auto& h = c.headers[i];
+    if (h.type == RecordType::DeviceStatus) {
+      trolley::log::DeviceStatus ds;
+      ASSERT_TRUE(trolley::log::DeviceStatus::decode(c.payloads[i], ds));
+      if (h.source == gps && ds.state != trolley::log::DeviceState::Connected && h.host_time > at(5.5) && !gps_disconnected) {
+        gps_disconnected = true;
+        gps_down = h.host_time;
+      }
+      if (h.source == gps && ds.state == trolley::log::DeviceState::Connected && gps_disconnected) gps_reconnected = true;
+      if (h.source == adc && ds.state != trolley::log::DeviceState::Connected && h.host_time > at(10.5)) adc_failed = true;
+    }
+    if (h.source == adc && h.type == RecordType::AdcFrame) adc_times.push_back(h.host_time);
+    if (h.source == odo && h.type == RecordType::OdometerSample) odo_times.push_back(h.host_time);
+    if (h.source == gps && h.type == RecordType::RawBytes) gps_raw_times.push_back(h.host_time);
+  }
+  EXPECT_TRUE(gps_disconnected) << "no disconnect record for the vanished GPS pty";
+  EXPECT_TRUE(gps_reconnected) << "no reconnect record after the GPS pty returned";
+  EXPECT_TRUE(adc_failed) << "no error record while the Modbus ADC server was away";
+  // The GPS came back: NMEA bytes after the outage.
+  EXPECT_TRUE(!gps_raw_times.empty() && gps_raw_times.back() > at(11.0));
+  // Other sensors unaffected by the GPS outage (6..9 s): ADC frames at full rate there.
+  auto count_in = [](const std::vector<HostTime>& v, HostTime a, HostTime b) {
+    return std::count_if(v.begin(), v.end(), [&](HostTime t) { return t >= a && t < b; });
+  };
+  EXPECT_NEAR(static_cast<double>(count_in(adc_times, at(6.5), at(8.5))), 2.0 * kAdcRateHz, 2.0);
+  EXPECT_NEAR(static_cast<double>(count_in(odo_times, at(6.5), at(8.5))), 2.0 * kOdoRateHz, 2.0);
+  // The ADC recovered after its server returned at 14 s, the odometer after its timeouts.
+  EXPECT_GT(count_in(adc_times, at(16.0), at(18.0)), static_cast<long>(kAdcRateHz));
+  EXPECT_GT(count_in(odo_times, at(17.5), at(19.0)), static_cast<long>(kOdoRateHz / 2));
+  // Status counted it all and the daemon is alive.
+  const json& g = r.sensor_status("gps0");
+  EXPECT_GT(g["decode_errors"].get<uint64_t>(), 0u) << g.dump();
+  EXPECT_GE(g["reconnects"].get<uint64_t>(), 1u) << g.dump();
+  EXPECT_GT(r.sensor_status("adc")["errors"].get<uint64_t>(), 0u) << r.sensor_status("adc").dump();
+  EXPECT_GT(r.sensor_status("odo")["errors"].get<uint64_t>(), 0u) << r.sensor_status("odo").dump();
+  EXPECT_EQ(r.daemon->ctl({{"cmd", "ping"}})["ok"], true);
+  (void)gps_down;
+}
