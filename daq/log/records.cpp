@@ -85,9 +85,81 @@ uint32_t crc32c_table(const std::byte* p, size_t n, uint32_t crc) {
   return crc;
 }
 #if defined(__x86_64__)
-// The SSE4.2 CRC32 instruction computes exactly this polynomial (Castagnoli, reflected); about
-// 20x faster than the table, which matters for the writer's throughput (tools/bench).
+// The SSE4.2 CRC32 instruction computes exactly this polynomial (Castagnoli, reflected). One
+// instruction per 8 bytes has a 3-cycle latency, so three independent streams are run side by
+// side and joined with the "shift by L zero bytes" linear map, which for a fixed L is four
+// 256-entry tables (the method of M. Adler's crc32c.c, written anew here). Bytes not in a whole
+// 3*L block go through the plain loop.
+
+/// a * b modulo the CRC polynomial, in the reflected bit order (x^0 is bit 31).
+constexpr uint32_t multmodp(uint32_t a, uint32_t b) {
+  uint32_t m = 1u << 31, p = 0;
+  for (;;) {
+    if (a & m) {
+      p ^= b;
+      if ((a & (m - 1)) == 0) break;
+    }
+    m >>= 1;
+    b = (b & 1) ? (b >> 1) ^ 0x82F63B78u : b >> 1;
+  }
+  return p;
+}
+/// x^(8 * n) mod P: the operator that appends n zero bytes.
+constexpr uint32_t zeros_operator(size_t n) {
+  uint32_t sq = 1u << 30;  // x^1
+  for (int k = 0; k < 3; ++k) sq = multmodp(sq, sq);  // x^8 = one byte
+  uint32_t p = 1u << 31;   // x^0
+  while (n) {
+    if (n & 1) p = multmodp(sq, p);
+    sq = multmodp(sq, sq);
+    n >>= 1;
+  }
+  return p;
+}
+struct ShiftTable {
+  uint32_t t[4][256];
+};
+constexpr ShiftTable make_shift(size_t n) {
+  ShiftTable s{};
+  const uint32_t op = zeros_operator(n);
+  for (int j = 0; j < 4; ++j)
+    for (uint32_t b = 0; b < 256; ++b) s.t[j][b] = multmodp(op, b << (8 * j));
+  return s;
+}
+inline uint32_t shift(const ShiftTable& s, uint32_t c) {
+  return s.t[0][c & 0xFF] ^ s.t[1][(c >> 8) & 0xFF] ^ s.t[2][(c >> 16) & 0xFF] ^ s.t[3][c >> 24];
+}
+constexpr size_t kLong = 2048, kShort = 128;
+constexpr ShiftTable kShiftLong = make_shift(kLong);
+constexpr ShiftTable kShiftShort = make_shift(kShort);
+
+template <size_t L>
+__attribute__((target("sse4.2"))) inline uint32_t crc3(const std::byte* p, uint32_t crc, const ShiftTable& st) {
+  uint64_t c0 = crc, c1 = 0, c2 = 0;
+  for (size_t i = 0; i < L; i += 8) {
+    uint64_t v0, v1, v2;
+    std::memcpy(&v0, p + i, 8);
+    std::memcpy(&v1, p + L + i, 8);
+    std::memcpy(&v2, p + 2 * L + i, 8);
+    c0 = __builtin_ia32_crc32di(c0, v0);
+    c1 = __builtin_ia32_crc32di(c1, v1);
+    c2 = __builtin_ia32_crc32di(c2, v2);
+  }
+  const uint32_t c01 = shift(st, static_cast<uint32_t>(c0)) ^ static_cast<uint32_t>(c1);
+  return shift(st, c01) ^ static_cast<uint32_t>(c2);
+}
+
 __attribute__((target("sse4.2"))) uint32_t crc32c_sse42(const std::byte* p, size_t n, uint32_t crc) {
+  while (n >= 3 * kLong) {
+    crc = crc3<kLong>(p, crc, kShiftLong);
+    p += 3 * kLong;
+    n -= 3 * kLong;
+  }
+  while (n >= 3 * kShort) {
+    crc = crc3<kShort>(p, crc, kShiftShort);
+    p += 3 * kShort;
+    n -= 3 * kShort;
+  }
   uint64_t c = crc;
   while (n >= 8) {
     uint64_t v;

@@ -131,9 +131,9 @@ TEST(DiskFull, FileSizeLimitStopsRecordingCleanlyAndLeavesAValidLog) {
       ++appended;
     }
     const bool failed = w->state() == WriterState::Failed;
+    const bool closed_ok = w->close();
     const uint64_t written = w->counters().records;
     const std::string e = w->error();
-    const bool closed_ok = w->close();
     const uint64_t msg[4] = {failed ? 1u : 0u, written, appended, closed_ok ? 1u : 0u};
     if (!write_all(res[1], msg, sizeof msg) || !write_all(res[1], e.data(), e.size())) ::_exit(5);
     ::_exit(0);

@@ -94,10 +94,12 @@ TEST(TypeNames, RoundTrip) {
 }
 
 TEST(Crc32c, FastPathAgreesWithTableOnEveryLengthAndAlignment) {
-  std::vector<std::byte> data(300);
-  for (size_t i = 0; i < data.size(); ++i) data[i] = std::byte(static_cast<uint8_t>(i * 131 + 7));
+  // Lengths cover the plain loop, the 3 x 128 B and the 3 x 2048 B interleaved blocks and the
+  // remainders between them.
+  std::vector<std::byte> data(20000);
+  for (size_t i = 0; i < data.size(); ++i) data[i] = std::byte(static_cast<uint8_t>(i * 131 + (i >> 8) + 7));
   for (size_t off = 0; off < 9; ++off)
-    for (size_t len = 0; off + len <= data.size(); len += 1 + len / 8) {
+    for (size_t len = 0; off + len <= data.size(); len += 1 + len / 16) {
       const std::span<const std::byte> s(data.data() + off, len);
       ASSERT_EQ(crc32c(s, 0x1234u), crc32c_portable(s, 0x1234u)) << off << " " << len;
     }
