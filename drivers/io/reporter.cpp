@@ -93,4 +93,19 @@ uint32_t DeviceReporter::error_count() const {
   return static_cast<uint32_t>(status_.errors);
 }
 
+bool report_stream_event(const StreamEvent& ev, DeviceReporter& reporter) {
+  switch (ev.kind) {
+    case StreamEvent::Kind::Connected: reporter.connected(ev.text); return false;
+    case StreamEvent::Kind::Disconnected: reporter.disconnected(ev.text); return false;
+    case StreamEvent::Kind::OpenFailed: reporter.disconnected(ev.text, true); return false;
+    case StreamEvent::Kind::Data:
+      reporter.add_bytes(ev.read.bytes);
+      reporter.ok();
+      return true;
+    case StreamEvent::Kind::Timeout:
+    case StreamEvent::Kind::Stopped: return false;
+  }
+  return false;
+}
+
 }  // namespace trolley::io

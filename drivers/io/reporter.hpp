@@ -17,6 +17,7 @@
 #include "daq/log/records.hpp"
 #include "daq/log/sink.hpp"
 #include "drivers/driver.hpp"
+#include "drivers/io/backoff.hpp"
 
 namespace trolley::io {
 
@@ -55,5 +56,10 @@ class DeviceReporter {
   std::string last_error_kind_;
   std::vector<std::byte> scratch_;
 };
+
+/// The usual mapping of a ReconnectingStream step onto the reporter, for stream drivers (NMEA,
+/// GeoCOM, ...): Connected → connected(), Disconnected → disconnected(), OpenFailed →
+/// disconnected(open_failure), Data → add_bytes() + ok(). Returns true for Data.
+bool report_stream_event(const StreamEvent& ev, DeviceReporter& reporter);
 
 }  // namespace trolley::io

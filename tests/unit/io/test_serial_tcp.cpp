@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "drivers/io/backoff.hpp"
+#include "drivers/io/reporter.hpp"
 #include "drivers/io/serial.hpp"
 #include "drivers/io/tcp.hpp"
 #include "tests/unit/io/test_support.hpp"
@@ -126,6 +127,8 @@ TEST(SerialPty, DeviceDisappearsAndReturnsIsReportedAndResumed) {
   c.baud = 115200;
   SerialPort port(c);
   ReconnectingStream rs(port, {Duration::from_ms(20), Duration::from_ms(80), 2.0});
+  trolley::testing::CaptureSink sink;
+  DeviceReporter reporter(sink);
   std::stop_source stop;
   std::byte buf[256];
   std::vector<StreamEvent::Kind> kinds;
@@ -134,6 +137,7 @@ TEST(SerialPty, DeviceDisappearsAndReturnsIsReportedAndResumed) {
   auto step_until = [&](StreamEvent::Kind want, int max_steps) {
     for (int i = 0; i < max_steps; ++i) {
       StreamEvent ev = rs.next(stop.get_token(), buf, Duration::from_ms(50));
+      report_stream_event(ev, reporter);
       kinds.push_back(ev.kind);
       if (ev.kind == StreamEvent::Kind::Data) {
         stamps.push_back(ev.read.first_byte_time);
@@ -167,6 +171,18 @@ TEST(SerialPty, DeviceDisappearsAndReturnsIsReportedAndResumed) {
   EXPECT_GE(rs.open_failures(), 1u);
   ASSERT_EQ(stamps.size(), 2u);
   EXPECT_LT(stamps[0], stamps[1]);
+  // The log shows it: connected, disconnected (with the reason), connected again.
+  const auto st = sink.statuses();
+  ASSERT_GE(st.size(), 3u);
+  EXPECT_EQ(st.front().state, log::DeviceState::Connected);
+  EXPECT_NE(st.front().text.find(link.string()), std::string::npos);
+  EXPECT_EQ(st[1].state, log::DeviceState::Disconnected);
+  EXPECT_TRUE(st[1].text.find("EIO") != std::string::npos || st[1].text.find("end of file") != std::string::npos ||
+              st[1].text.find("hang-up") != std::string::npos) << st[1].text;
+  EXPECT_EQ(st.back().state, log::DeviceState::Connected);
+  EXPECT_GE(st.back().error_count, 2u);  // the loss and at least one failed reopen
+  EXPECT_EQ(reporter.status().reconnects, 1u);
+  EXPECT_EQ(reporter.status().bytes, 8u);
 }
 
 TEST(SerialPty, OpenFailureIsAnErrorNotAThrow) {
@@ -252,4 +268,39 @@ TEST(TcpStream, ReconnectsWithBackoffWhenServerReturns) {
   s.close();
   stop.request_stop();
   EXPECT_EQ(rs.next(stop.get_token(), buf, Duration::from_ms(50)).kind, StreamEvent::Kind::Stopped);
+}
+
+// A pty has no UART: TIOCSRS485 and TIOCSSERIAL are refused (ENOTTY) by the pty driver. Asking
+// for RS-485 is then a start-up error naming the ioctl; low latency is best effort and reported.
+TEST(SerialPty, Rs485RequestedOnPortWithoutSupportFailsLowLatencyIsBestEffort) {
+  Pty pty;
+  ASSERT_TRUE(pty.open());
+  SerialConfig c;
+  c.path = pty.slave_path;
+  c.baud = 19200;
+  c.low_latency = true;
+  SerialPort plain(c);
+  std::string error;
+  ASSERT_TRUE(plain.open(error)) << error;
+  EXPECT_FALSE(plain.low_latency_set());
+  plain.close();
+  c.rs485.enabled = true;
+  SerialPort rs(c);
+  EXPECT_FALSE(rs.open(error));
+  EXPECT_NE(error.find("TIOCSRS485"), std::string::npos) << error;
+  EXPECT_FALSE(rs.is_open());
+  EXPECT_NE(rs.describe().find("rs485"), std::string::npos);
+}
+
+TEST(SerialPty, ExclusiveOpenRefusesASecondOpener) {
+  if (geteuid() == 0) GTEST_SKIP() << "root (CAP_SYS_ADMIN) bypasses TIOCEXCL";
+  Pty pty;
+  ASSERT_TRUE(pty.open());
+  SerialConfig c;
+  c.path = pty.slave_path;
+  SerialPort a(c), b(c);
+  std::string error;
+  ASSERT_TRUE(a.open(error)) << error;
+  EXPECT_FALSE(b.open(error));
+  EXPECT_NE(error.find("EBUSY"), std::string::npos) << error;
 }
