@@ -1,5 +1,6 @@
 trolley_test(test_nmea_gpsd SOURCES test_gpsd.cpp DEPS trolley::nmea_codec nlohmann_json::nlohmann_json TIMEOUT 120)
 trolley_test(test_nmea_driver SOURCES test_driver.cpp DEPS trolley::nmea TIMEOUT 60)
+trolley_test(test_nmea_driver_alloc SOURCES test_driver_alloc.cpp DEPS trolley::nmea TIMEOUT 60)
 trolley_test(test_nmea_framer SOURCES test_framer.cpp DEPS trolley::nmea_codec TIMEOUT 120)
 trolley_test(test_nmea_sentences SOURCES test_sentences.cpp DEPS trolley::nmea_codec TIMEOUT 60)
 trolley_test(test_nmea_tool SOURCES test_cmd_nmea.cpp DEPS nlohmann_json::nlohmann_json TIMEOUT 60)
