@@ -115,25 +115,30 @@ OfflineTimeline OfflineTimeline::build(std::span<const OfflinePulse> pulses_in, 
   auto X = [&](const FitSample& s) { return static_cast<double>(s.t_ns - t0) * 1e-9; };
   auto Y = [&](const FitSample& s) { return static_cast<double>((s.g_ns - g0) - (s.t_ns - t0)); };
 
-  // 2. Two-sided outlier rejection.
+  // 2. Two-sided outlier rejection: a pair is an outlier only if it disagrees with its left
+  //    neighbours AND with its right neighbours (each side judged alone, where it has enough),
+  //    so that the first pairs after a genuine offset step are not mistaken for outliers.
   std::vector<char> outlier(pairs.size(), 0);
   const int K = cfg.outlier_neighbours;
   std::vector<double> slopes, e, dev;
-  for (size_t i = 0; i < pairs.size(); ++i) {
-    std::vector<size_t> nb;
-    for (int d = -K; d <= K; ++d) {
-      const auto j = static_cast<std::ptrdiff_t>(i) + d;
-      if (d == 0 || j < 0 || j >= static_cast<std::ptrdiff_t>(pairs.size())) continue;
-      if (sseg[static_cast<size_t>(j)] != sseg[i]) continue;
+  std::vector<size_t> nb;
+  // Deviation test against the neighbours on one side (dir = -1 left, +1 right): 1 outlier,
+  // 0 consistent, -1 not enough neighbours. `d_out` gets the deviation.
+  auto side_test = [&](size_t i, int dir, double& d_out) -> int {
+    nb.clear();
+    for (int d = 1; d <= K; ++d) {
+      const auto j = static_cast<std::ptrdiff_t>(i) + dir * d;
+      if (j < 0 || j >= static_cast<std::ptrdiff_t>(pairs.size())) break;
+      if (sseg[static_cast<size_t>(j)] != sseg[i]) break;
       nb.push_back(static_cast<size_t>(j));
     }
-    if (nb.size() < 4) continue;
+    if (nb.size() < 4) return -1;
     slopes.clear();
     for (size_t k = 1; k < nb.size(); ++k) {
       const double dx = X(pairs[nb[k]].s) - X(pairs[nb[k - 1]].s);
-      if (dx > 0) slopes.push_back((Y(pairs[nb[k]].s) - Y(pairs[nb[k - 1]].s)) / dx);
+      if (dx != 0) slopes.push_back((Y(pairs[nb[k]].s) - Y(pairs[nb[k - 1]].s)) / dx);
     }
-    if (slopes.empty()) continue;
+    if (slopes.empty()) return -1;
     const double m = median_of(slopes);
     e.clear();
     for (size_t j : nb) e.push_back(Y(pairs[j].s) - m * (X(pairs[j].s) - X(pairs[i].s)));
@@ -141,10 +146,15 @@ OfflineTimeline OfflineTimeline::build(std::span<const OfflinePulse> pulses_in, 
     dev.clear();
     for (double v : e) dev.push_back(std::fabs(v - med));
     const double mad = median_of(dev);
-    const double d = Y(pairs[i].s) - med;
-    if (std::fabs(d) > std::max(cfg.mad_k * kMadToSigma * mad, static_cast<double>(cfg.mad_floor.ns()))) {
+    d_out = Y(pairs[i].s) - med;
+    return std::fabs(d_out) > std::max(cfg.mad_k * kMadToSigma * mad, static_cast<double>(cfg.mad_floor.ns())) ? 1 : 0;
+  };
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    double dl = 0, dr = 0;
+    const int l = side_test(i, -1, dl), r = side_test(i, +1, dr);
+    if ((l == 1 && r != 0) || (r == 1 && l != 0)) {
       outlier[i] = 1;
-      an.push_back({AnomalyKind::OutlierPulse, HostTime::from_ns(pairs[i].s.t_ns), 1, d});
+      an.push_back({AnomalyKind::OutlierPulse, HostTime::from_ns(pairs[i].s.t_ns), 1, l == 1 ? dl : dr});
     }
   }
   std::vector<int> used_sseg;

@@ -9,10 +9,11 @@
 //      list every anomaly with its time: missed pulses (source sequence gaps and seconds without
 //      a pair), double pulses, wrong seconds, messages before the pulse, near-edge and
 //      outside-window messages, second steps.
-//   2. Reject outlier pulses two-sidedly: around each pair, the offset (gps - host) of its
-//      `outlier_neighbours` neighbours on each side is detrended by the median of their
-//      consecutive slopes; the pair is an outlier if it deviates from their median by more than
-//      max(mad_k * 1.4826 * MAD, mad_floor).
+//   2. Reject outlier pulses two-sidedly: on each side of a pair, the offsets (gps - host) of its
+//      `outlier_neighbours` neighbours are detrended by the median of their consecutive slopes;
+//      the pair is an outlier if it deviates from their median by more than
+//      max(mad_k * 1.4826 * MAD, mad_floor) on both sides (or on the only side it has), so the
+//      first pair after a genuine offset step is not taken for an outlier.
 //   3. Split into segments where the offset jumps between consecutive pairs by more than the
 //      jitter, drift and gap explain (an offset step), or at a second step: no fit crosses them.
 //   4. For each interval between consecutive pairs, fit a weighted line through up to

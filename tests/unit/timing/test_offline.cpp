@@ -108,6 +108,7 @@ TEST(TimingOffline, ReportsDoubleWrongSecondAndOffsetStep) {
   EXPECT_EQ(c[AnomalyKind::DoublePulse], 1);
   EXPECT_EQ(c[AnomalyKind::WrongSecond], 1);
   EXPECT_EQ(c[AnomalyKind::OffsetStep], 1);
+  EXPECT_EQ(c[AnomalyKind::OutlierPulse], 0);  // the pairs right after the step are not outliers
   EXPECT_EQ(tl.summary().segments, 2u);
   // Times on both sides of the step follow their own pulses (no fit across the step).
   const auto a = tl.at(h0 + Duration::from_ms(119500));
