@@ -133,4 +133,24 @@ TEST(ModbusPymodbusRtu, ReadsOverPtyPair) {
   server.control(R"({"input": [1], "exception": true})");
   r = client.read_registers(4, 0, regs);
   EXPECT_EQ(r.status, ModbusStatus::Exception) << r.error;
+  client.close();
+
+  // A slave address nobody answers to on the bus: every attempt times out, counted per attempt.
+  server.control(R"({"input": [100, 200, 300, 400]})");
+  ModbusConfig other = c;
+  other.slave = 9;
+  other.retries = 1;
+  other.response_timeout = Duration::from_ms(200);
+  ModbusClient silent(other);
+  ASSERT_TRUE(silent.connect(error)) << error;
+  r = silent.read_registers(4, 0, regs);
+  EXPECT_EQ(r.status, ModbusStatus::Timeout) << r.error;
+  EXPECT_EQ(r.attempts, 2u);
+  EXPECT_GE((r.t_response - r.t_request).ns(), 200'000'000 - 5'000'000);  // waited the full timeout (±5 ms slack of select())
+  silent.close();
+  ModbusClient again(c);
+  ASSERT_TRUE(again.connect(error)) << error;
+  r = again.read_registers(4, 0, regs);
+  ASSERT_TRUE(r.ok()) << r.error;
+  EXPECT_EQ(regs[2], 300);
 }
