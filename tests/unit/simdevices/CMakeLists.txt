@@ -4,6 +4,7 @@ if(NOT TARGET trolley::simdevices)
   return()
 endif()
 trolley_test(test_simdevices
-  SOURCES test_registers.cpp test_pty.cpp test_modbus.cpp test_pps.cpp helpers.cpp
+  SOURCES test_registers.cpp test_pty.cpp test_modbus.cpp test_pps.cpp test_devices_scenario.cpp
+          helpers.cpp
   DEPS trolley::simdevices nlohmann_json::nlohmann_json
   TIMEOUT 120)

@@ -5,10 +5,41 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 
 namespace trolley::sim::devices::test {
+
+int64_t resolution_ns(const PlayStats& st) {
+  return std::max<int64_t>(5'000'000, st.max_late_ns + 1'000'000);
+}
+
+bool current_between(const std::vector<State>& states, const std::vector<uint64_t>& initial,
+                     int64_t t0, int64_t t1, const std::vector<uint64_t>& got, int64_t res) {
+  if (states.empty() || t0 < states.front().t.ns() + res) {
+    if (got == initial) return true;
+  }
+  for (size_t k = 0; k < states.size(); ++k) {
+    const bool started = states[k].t.ns() <= t1;
+    const bool not_over = k + 1 == states.size() || states[k + 1].t.ns() + res > t0;
+    if (started && not_over && got == states[k].values) return true;
+  }
+  return false;
+}
+
+std::vector<uint64_t> to_u64(const nlohmann::json& a) {
+  std::vector<uint64_t> v;
+  for (const auto& x : a) v.push_back(x.get<uint64_t>());
+  return v;
+}
+
+uint16_t readme_counts(double v) {
+  if (v <= -5.0) return 0;
+  if (v >= 5.0) return 65535;
+  return static_cast<uint16_t>(std::lround((v + 5.0) * 65535.0 / 10.0));
+}
 
 std::string nmea(const std::string& body) {
   unsigned x = 0;

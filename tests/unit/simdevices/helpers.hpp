@@ -27,6 +27,28 @@ class StubSource final : public EventSource {
   size_t i_ = 0;
 };
 
+/// The player applies an event at its time or later (it measures by how much: max_late_ns); the
+/// time resolution of "the register value at that time" is that lateness plus 1 ms for the
+/// register update after it, and at least 5 ms.
+int64_t resolution_ns(const PlayStats& st);
+
+/// A register image that holds from `t` until the next state's `t`.
+struct State {
+  HostTime t;
+  std::vector<uint64_t> values;
+};
+
+/// True if `got` equals a state that was current at some instant of [t0 - res, t1] (`initial`
+/// before the first state).
+bool current_between(const std::vector<State>& states, const std::vector<uint64_t>& initial,
+                     int64_t t0, int64_t t1, const std::vector<uint64_t>& got, int64_t res);
+
+std::vector<uint64_t> to_u64(const nlohmann::json& a);
+
+/// drivers/adc/README.md: 0x0000 = -5 V, 0xFFFF = +5 V (volts = raw * 10 / 65535 - 5), computed
+/// here from the document, not with the model's adc_counts().
+uint16_t readme_counts(double volts);
+
 /// "$" + body + "*HH\r\n" with the NMEA XOR checksum.
 std::string nmea(const std::string& body);
 

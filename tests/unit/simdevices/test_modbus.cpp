@@ -14,41 +14,6 @@ namespace {
 
 using nlohmann::json;
 
-/// The player applies an event at its time or later (it measures by how much: max_late_ns); the
-/// time resolution of "the value at that time" is that lateness plus 1 ms for the register
-/// update after it, and at least 5 ms.
-int64_t resolution_ns(const PlayStats& st) { return std::max<int64_t>(5'000'000, st.max_late_ns + 1'000'000); }
-
-struct State {
-  HostTime t;                  ///< from this time on the registers hold `values`
-  std::vector<uint64_t> values;
-};
-
-/// True if `got` equals a state that was current at some instant of [t0 - res, t1].
-bool current_between(const std::vector<State>& states, const std::vector<uint64_t>& initial,
-                     int64_t t0, int64_t t1, const std::vector<uint64_t>& got, int64_t res) {
-  if (states.empty() || t0 < states.front().t.ns() + res) {
-    if (got == initial) return true;
-  }
-  for (size_t k = 0; k < states.size(); ++k) {
-    const bool started = states[k].t.ns() <= t1;
-    const bool not_over = k + 1 == states.size() || states[k + 1].t.ns() + res > t0;
-    if (started && not_over && got == states[k].values) return true;
-  }
-  return false;
-}
-
-std::vector<uint64_t> to_u64(const json& a) {
-  std::vector<uint64_t> v;
-  for (const auto& x : a) v.push_back(x.get<uint64_t>());
-  return v;
-}
-
-uint16_t readme_counts(double v) {
-  // drivers/adc/README.md: 0x0000 = -5 V, 0xFFFF = +5 V, volts = raw * 10 / 65535 - 5.
-  return static_cast<uint16_t>(std::lround((v + 5.0) * 65535.0 / 10.0));
-}
-
 struct Scripted {
   std::vector<Event> events;
   std::vector<State> adc, counters;
