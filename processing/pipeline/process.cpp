@@ -346,6 +346,7 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
       for (Eigen::Index k = 0; k < ng; ++k) tau_gps[k] = models::azimuth_from_rates(dE[k], dN[k]);
     }
     VectorXd beta_obs(n), gps_E(ng), gps_N(ng), gps_H(ng);
+    VectorXd raw_E, raw_N, raw_H;  // first iteration: independent of any filter result
     for (int iter = 0; iter < std::max(1, cfg.iterations); ++iter) {
       // Cant reading without the centripetal acceleration of the previous solution's curvature.
       for (Eigen::Index i = 0; i < n; ++i) {
@@ -370,6 +371,7 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
         }
         gps_E[k] = c.x(), gps_N[k] = c.y(), gps_H[k] = c.z();
       }
+      if (iter == 0) raw_E = gps_E, raw_N = gps_N, raw_H = gps_H;
       for (size_t s = 0; s < slots.size(); ++s) {
         auto& o = obs[s];
         o = {};
@@ -519,9 +521,9 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
       const auto& g = gps[gsel[static_cast<size_t>(k)]];
       out.raw_gps.col("t_gps_s").push_back(g.t.seconds());
       out.raw_gps.col("pass").push_back(pass_no);
-      out.raw_gps.col("E_m").push_back(gps_E[k]);
-      out.raw_gps.col("N_m").push_back(gps_N[k]);
-      out.raw_gps.col("H_m").push_back(gps_H[k]);
+      out.raw_gps.col("E_m").push_back(raw_E[k]);
+      out.raw_gps.col("N_m").push_back(raw_N[k]);
+      out.raw_gps.col("H_m").push_back(raw_H[k]);
       out.raw_gps.col("quality").push_back(g.quality);
     }
     gps_used_total += static_cast<size_t>(ng);

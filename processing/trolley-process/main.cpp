@@ -38,9 +38,9 @@ constexpr const char* kUsage =
     "  --config CFG       processing configuration (config/processing.example.toml); defaults\n"
     "                     are the thesis's values (Tables 6-2, 6-3)\n"
     "  --quiet            no progress bar\n"
-    "  --raw              also write raw_adc.csv and raw_gps.csv: the reconstructed measurements\n"
-    "                     before filtering (cant, gauge, gradient) and the GPS positions reduced\n"
-    "                     to the centre line\n"
+    "  --raw              also write raw_adc.csv and raw_gps.csv (the reconstructed measurements\n"
+    "                     before filtering and the GPS positions reduced to the centre line) and\n"
+    "                     forward.csv (the forward filter alone, columns as epochs.csv)\n"
     "\n"
     "exit codes: 0 ok, 1 the run cannot be processed, 2 usage or configuration error\n";
 
@@ -186,6 +186,7 @@ int main(int argc, char** argv) {
   if (!res.epochs.write_csv((out / "epochs.csv").string(), err, 15)) return fail(1, err);
   if (!res.track.write_csv((out / "track.csv").string(), err, 15)) return fail(1, err);
   if (raw && (!res.raw_adc.write_csv((out / "raw_adc.csv").string(), err, 15) ||
+              !res.forward.write_csv((out / "forward.csv").string(), err, 15) ||
               !res.raw_gps.write_csv((out / "raw_gps.csv").string(), err, 15)))
     return fail(1, err);
   {
