@@ -106,9 +106,18 @@ GpioLines::Status GpioLines::read(std::vector<GpioEdge>& out, Duration timeout, 
                              ev[k].event_type == GPIOD_LINE_EVENT_RISING_EDGE});
     }
   }
-  // Lines are read one after the other; merge by kernel timestamp (stable: equal stamps keep
-  // line order) so the quadrature decoder sees the true edge sequence.
-  std::stable_sort(out.begin(), out.end(), [](const GpioEdge& x, const GpioEdge& y) { return x.timestamp < y.timestamp; });
+  // Lines are read one after the other; merge by kernel timestamp so the quadrature decoder sees
+  // the true edge sequence. Insertion sort: stable (equal stamps keep line order), no temporary
+  // buffer (std::stable_sort allocates one), and fast on these short, per-line sorted runs.
+  for (size_t i = 1; i < out.size(); ++i) {
+    const GpioEdge e = out[i];
+    size_t j = i;
+    while (j > 0 && e.timestamp < out[j - 1].timestamp) {
+      out[j] = out[j - 1];
+      --j;
+    }
+    out[j] = e;
+  }
   return out.empty() ? Status::Timeout : Status::Events;
 }
 
