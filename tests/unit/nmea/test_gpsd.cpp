@@ -14,6 +14,8 @@
 //    half a unit of the last printed digit plus margin for the different degree/minute
 //    arithmetic), altMSL/altHAE (printed with 4 decimals: 1e-4 m), every RMC/ZDA date with the
 //    report's date, and the fix mode derived here (see derived_mode) with gpsd's "mode".
+//    GGA quality codes 1, 2, 4, 5 must give gpsd's "status" (1 = plain fix, not printed; 2 DGPS;
+//    3 RTK fixed; 4 RTK float).
 //    A report without "time" (before gpsd knew the date) is matched to the sentence it follows.
 //  - GST reports are compared field by field (printed with 3 decimals: 1e-3 m / deg); an empty
 //    field in the sentence must be absent in the report and vice versa.
@@ -104,7 +106,7 @@ constexpr double kAltTol = 1e-4;   // 4 printed decimals
 constexpr double kGstTol = 1e-3;   // 3 printed decimals
 
 struct Counts {
-  int tpv_time = 0, tpv_latlon = 0, tpv_alt = 0, tpv_hae = 0, tpv_mode = 0, dates = 0, gst = 0;
+  int tpv_time = 0, tpv_status = 0, tpv_latlon = 0, tpv_alt = 0, tpv_hae = 0, tpv_mode = 0, dates = 0, gst = 0;
 };
 
 /// Compares one position sentence with a TPV report.
@@ -240,6 +242,16 @@ TEST(NmeaGpsd, EverySentenceGpsdReportedDecodesToTheSameValues) {
               ++c.dates;
             }
             mode = std::max(mode, derived_mode(s.message));
+            // gpsd's "status" from the GGA quality (gpsd: 1 fix (not printed), 2 DGPS, 3 RTK
+            // fixed, 4 RTK float), for the codes present in these logs.
+            if (auto* g = std::get_if<Gga>(&s.message); g && g->quality) {
+              const int q = *g->quality;
+              const int expected = q == 2 ? 2 : q == 4 ? 3 : q == 5 ? 4 : 1;
+              if (q == 1 || q == 2 || q == 4 || q == 5) {
+                EXPECT_EQ(r.value("status", 1), expected) << w2;
+                ++c.tpv_status;
+              }
+            }
           }
           if (mode > 0) {
             EXPECT_EQ(mode, r["mode"].get<int>()) << where;
@@ -268,6 +280,7 @@ TEST(NmeaGpsd, EverySentenceGpsdReportedDecodesToTheSameValues) {
     }
   }
   // The comparisons must actually have happened (a silent skip would pass anything).
+  std::printf("TPV status %d; ", c.tpv_status);
   std::printf("decoded %d sentences; TPV time %d, lat/lon %d, altMSL %d, altHAE %d, mode %d, dates %d; GST %d\n",
               decoded_sentences, c.tpv_time, c.tpv_latlon, c.tpv_alt, c.tpv_hae, c.tpv_mode, c.dates, c.gst);
   EXPECT_GT(c.tpv_time, 250);
@@ -275,6 +288,7 @@ TEST(NmeaGpsd, EverySentenceGpsdReportedDecodesToTheSameValues) {
   EXPECT_GT(c.tpv_alt, 250);
   EXPECT_GT(c.tpv_hae, 250);
   EXPECT_GT(c.tpv_mode, 250);
+  EXPECT_GT(c.tpv_status, 250);
   EXPECT_GT(c.dates, 300);
   EXPECT_GT(c.gst, 100);
 }
