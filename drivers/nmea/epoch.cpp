@@ -76,7 +76,9 @@ std::optional<GpsTime> EpochAssembler::gps_time(const Message& m) {
     return g;
   }
   const GpsTime ref = last_dated_ ? *last_dated_ : config_.reference ? *config_.reference : timing::gps_from_unix(unix_now());
-  return timing::gps_from_time_of_day(hhmmss.view(), ref);
+  const auto g = timing::gps_from_time_of_day(hhmmss.view(), ref);
+  if (g && last_dated_) last_dated_ = *g;  // keep tracking across days without a dated sentence
+  return g;
 }
 
 std::optional<log::TimeMessage> EpochAssembler::time_message(const Message& m) {

@@ -7,8 +7,9 @@
 //
 // UTC -> GPS goes through timing/utc.hpp (leap-second table, GPS week-rollover guard):
 //  - sentences with a date (RMC, ZDA, PJK, GGK) convert on their own;
-//  - time-of-day-only sentences (GGA, GNS, GST) take the date nearest to the last dated GPS time
-//    from this receiver (midnight crossings handled by timing::gps_from_time_of_day), or, before
+//  - time-of-day-only sentences (GGA, GNS, GST) take the date nearest to the last GPS time
+//    converted for this receiver once a dated sentence was seen (midnight crossings handled by
+//    timing::gps_from_time_of_day, so a stream that stops sending dates keeps tracking), or, before
 //    any dated sentence arrived, nearest to `reference` (the host's CLOCK_REALTIME by default:
 //    right to within 12 h on any machine whose clock was ever set).
 //

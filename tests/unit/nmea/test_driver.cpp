@@ -415,3 +415,25 @@ TEST(NmeaDriverPty, DecodesSentencesWrittenToAPseudoTerminal) {
   }
   EXPECT_EQ(logged, data);
 }
+
+TEST(NmeaEpoch, TimeOfDayOnlySentencesCrossMidnightAfterTheLastDate) {
+  // RMC dated 2020-03-18 23:59:59, then GGAs only: 00:00:00 belongs to 2020-03-19, and a day
+  // later (simulated by a chain of GGAs every 6 h) the date keeps advancing.
+  EpochAssembler a({0, GpsTime::from_ns(1268573318 * kS)});
+  const Decoded rmc = decode("$GPRMC,235959.00,A,4134.5,N,09345.0,W,0.1,1.0,180320,,,A*00");
+  ASSERT_TRUE(rmc.ok());
+  const auto t0 = a.gps_time(rmc.message);
+  ASSERT_TRUE(t0.has_value());
+  // 2020-03-18 23:59:59 UTC = timegm 1584575999 -> GPS 1584575999 - 315964800 + 18
+  EXPECT_EQ(t0->ns(), int64_t{1268611217} * kS);
+  int64_t expect = 1268611217 + 1;
+  for (const char* hhmmss : {"000000.00", "060000.00", "120000.00", "180000.00", "000000.00"}) {
+    const std::string line = std::string("$GPGGA,") + hhmmss + ",4134.5,N,09345.0,W,1,08,1.0,1.0,M,,,,*00";
+    const Decoded g = decode(line);
+    ASSERT_TRUE(g.ok());
+    const auto t = a.gps_time(g.message);
+    ASSERT_TRUE(t.has_value()) << hhmmss;
+    EXPECT_EQ(t->ns(), expect * kS) << hhmmss;
+    expect += 6 * 3600;
+  }
+}
