@@ -309,7 +309,7 @@ int timing_cmd(const std::vector<std::string>& args) {
     j["live_model"] = {{"updates", rt.live_updates.size()}, {"states", live_states}, {"steps", live_steps}};
     j["records"] = {{"total", records}, {"retimed", retimed}, {"live_gps_known", live_known}, {"compared", compared},
                     {"live_minus_offline_rms_ns", live_rms}, {"live_minus_offline_max_ns", dmax},
-                    {"within_bound", compared ? static_cast<double>(within) / static_cast<double>(compared) : 0.0},
+                    {"within_offline_bound_plus_1ms", compared ? static_cast<double>(within) / static_cast<double>(compared) : 0.0},
                     {"mean_offline_bound_ns", retimed ? bound_sum / static_cast<double>(retimed) : 0.0}};
     j["read_clean"] = rt.read.clean();
     std::printf("%s\n", j.dump(2).c_str());
