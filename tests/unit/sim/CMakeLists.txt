@@ -6,3 +6,6 @@ else()
   list(FILTER _sim_tests EXCLUDE REGEX "test_nmea_truth\\.cpp$")
 endif()
 trolley_test(test_sim SOURCES ${_sim_tests} DEPS ${_sim_test_deps} TIMEOUT 300 LABELS unit)
+if(TARGET test_sim AND TARGET trolley-sim)
+  add_dependencies(test_sim trolley-sim)  # test_cli.cpp runs the program
+endif()

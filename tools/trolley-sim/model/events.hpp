@@ -104,6 +104,8 @@ double adc_volts(uint16_t raw);
 /// Streams the scenario: memory stays bounded whatever its length.
 class Simulation {
  public:
+  /// Throws std::invalid_argument ("file: track.elements[2]: reason") when the scenario's
+  /// track or motion cannot be built (load_scenario() checks syntax and ranges, not geometry).
   Simulation(const Scenario& scenario, uint64_t seed, HostTime host_origin);
   ~Simulation();
   Simulation(const Simulation&) = delete;

@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "tools/trolley-sim/model/events.hpp"
 #include "tools/trolley-sim/model/nmea_out.hpp"
