@@ -5,6 +5,7 @@ if(NOT TARGET trolley::simdevices)
 endif()
 trolley_test(test_simdevices
   SOURCES test_registers.cpp test_pty.cpp test_modbus.cpp test_pps.cpp test_devices_scenario.cpp
+          test_run_devices.cpp
           helpers.cpp
   DEPS trolley::simdevices nlohmann_json::nlohmann_json
   TIMEOUT 120)

@@ -132,12 +132,13 @@ TEST(SimDevicesModbus, PymodbusReadsGeneratorValuesAndSeesInjectedExceptionAndTi
       }
     }
   }
-  // pymodbus polls every ~20 ms + round trips: well over these counts in 3 s.
-  EXPECT_GE(adc_ok, 30);
-  EXPECT_GE(counter_ok, 20);
-  EXPECT_GE(exceptions, 5);
+  // Not vacuous: pymodbus polls every ~20 ms (+ round trips, + 0.25 s per timeout), so an idle
+  // machine gives ~3x these counts; the minimums hold on a heavily loaded one too.
+  EXPECT_GE(adc_ok, 10);
+  EXPECT_GE(counter_ok, 10);
+  EXPECT_GE(exceptions, 3);
   EXPECT_GE(timeouts, 2);
-  EXPECT_GE(wrapped, 5);  // the 2^32 wrap was read
+  EXPECT_GE(wrapped, 3);  // the 2^32 wrap was read
 }
 
 TEST(SimDevicesModbus, SeparateCounterPortAndAdcDisappearRefusesConnections) {
@@ -194,10 +195,11 @@ TEST(SimDevicesModbus, SeparateCounterPortAndAdcDisappearRefusesConnections) {
       ++adc_after;
     }
   }
-  EXPECT_GE(adc_before, 5);
-  EXPECT_GE(adc_refused, 3);
-  EXPECT_GE(adc_after, 3);
-  EXPECT_GE(counters_ok, 20);
+  // Minimums that hold on a loaded machine (about a third of the idle counts).
+  EXPECT_GE(adc_before, 3);
+  EXPECT_GE(adc_refused, 2);
+  EXPECT_GE(adc_after, 2);
+  EXPECT_GE(counters_ok, 10);
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 #include "tools/trolley-sim/devices/devices.hpp"
 
+#include <sys/prctl.h>
 #include <time.h>
 
 #include <atomic>
@@ -317,6 +318,8 @@ std::string DeviceSet::summary() const {
 // ---- player ------------------------------------------------------------------------------------
 
 PlayStats play(EventSource& source, DeviceSet& devices, std::stop_token stop) {
+  // Wake-ups as exact as the kernel allows (default timer slack is 50 us) for this thread.
+  ::prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL);
   PlayStats st;
   Event ev;
   bool have = source.next(ev);
