@@ -31,6 +31,7 @@ struct Daemon::Slot {
   std::jthread thread;
   std::mutex mu;
   std::string rt_warning;  // written by the driver thread at start (mu)
+  std::atomic<bool> dated_seen{false};  // nmea-gps: a dated time message arrived (tap)
   // Rate estimate, updated by periodic() under Daemon::mu_.
   uint64_t prev_records = 0;
   HostTime prev_t;
@@ -45,6 +46,8 @@ struct Daemon::ActiveRun {
   std::unique_ptr<log::Recorder> recorder;
   HostTime start_host;
   UnixTime start_unix;
+  HostTime attached;   ///< producers' records flow into the rings from here ...
+  HostTime detached;   ///< ... to here
   uint64_t markers = 0;
 };
 
@@ -204,7 +207,18 @@ void Daemon::tap(const std::string& sensor, bool time_source, log::RecordType ty
                  std::span<const std::byte> payload) {
   if (type == log::RecordType::TimeMessage && time_source) {
     log::TimeMessage m;
-    if (log::TimeMessage::decode(payload, m)) timing_->on_time_message(t, m);
+    if (!log::TimeMessage::decode(payload, m)) return;
+    // GGA and GNS carry no date: until the receiver has sent a dated sentence (ZDA, RMC, PJK,
+    // GGK) their day is guessed from the host's CLOCK_REALTIME, which may be anything on a
+    // trolley computer without network. A wrong day would pair the first pulse with a wrong
+    // second, so undated kinds reach the clock model only after a dated one from this receiver.
+    const bool dated = m.kind != log::TimeMessageKind::Gga && m.kind != log::TimeMessageKind::Gns;
+    std::atomic<bool>* seen = nullptr;
+    for (auto& s : slots_) {
+      if (s->cfg.name == sensor) seen = &s->dated_seen;
+    }
+    if (seen && dated) seen->store(true, std::memory_order_relaxed);
+    if (dated || (seen && seen->load(std::memory_order_relaxed))) timing_->on_time_message(t, m);
   } else if (type == log::RecordType::DeviceStatus) {
     log::DeviceStatus ds;
     if (!log::DeviceStatus::decode(payload, ds)) return;
@@ -297,6 +311,7 @@ json Daemon::cmd_start(const json& req) {
   const std::string w = start_inheriting_rt(cfg_.daemon.rt_priority, cfg_.daemon.cpu, [&] { run->recorder->start(); });
   if (!w.empty()) journal().log_limited("writer.rt", Priority::Warning, "writer thread: " + w);
 
+  run->attached = host_now();
   daemon_sink_->attach(run->rings[0].get());
   for (auto& s : slots_) s->proxy->attach(run->rings[s->source].get());
   if (pps_source_) pps_sink_->attach(run->rings[pps_source_].get());
@@ -322,6 +337,7 @@ json Daemon::stop_locked(const std::string& reason) {
   daemon_sink_->detach();
   for (auto& s : slots_) s->proxy->detach();
   pps_sink_->detach();
+  r.detached = host_now();
   r.recorder->stop();  // drains every ring, flushes
   const log::RecorderCounters rc = r.recorder->counters();
   json sources = json::array();
@@ -339,6 +355,8 @@ json Daemon::stop_locked(const std::string& reason) {
                                              {"discarded_records", rc.discarded_records},
                                              {"lost_records", lost},
                                              {"markers", r.markers},
+                                             {"attached_host_ns", r.attached.ns()},
+                                             {"detached_host_ns", r.detached.ns()},
                                              {"sources", sources}};
   const bool ok = r.writer->close(why);
   const double dur = (host_now() - r.start_host).seconds();

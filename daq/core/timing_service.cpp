@@ -191,6 +191,12 @@ nlohmann::json TimingService::status() const {
   j["window_pulses"] = cs.window_pulses;
   j["paired"] = cs.pairing.paired;
   j["pairing_rejected"] = cs.pairing.rejected_total();
+  nlohmann::json rej = nlohmann::json::object();
+  for (size_t i = 1; i < cs.pairing.rejected.size(); ++i) {
+    if (cs.pairing.rejected[i]) rej[timing::pair_reject_name(static_cast<timing::PairReject>(i))] = cs.pairing.rejected[i];
+  }
+  j["pairing_rejects"] = rej;
+  j["pair_delay_mean_ms"] = cs.pairing.delays.mean_ms;
   std::lock_guard lock(impl_->mu);
   j["pulses"] = impl_->pulses;
   j["time_messages"] = impl_->messages;

@@ -63,6 +63,7 @@ inline void write_text(const fs::path& p, const std::string& s) {
 struct SpawnOptions {
   rlim_t fsize_limit = RLIM_INFINITY;   ///< RLIMIT_FSIZE (disk-full test)
   bool drop_rt_caps = false;            ///< drop CAP_SYS_NICE/CAP_IPC_LOCK, RLIMIT_MEMLOCK/RTPRIO = 0
+  std::vector<std::pair<std::string, std::string>> env;  ///< extra environment (NOTIFY_SOCKET ...)
 };
 
 class Daemon {
@@ -85,6 +86,7 @@ class Daemon {
         ::prctl(PR_CAPBSET_DROP, CAP_SYS_NICE, 0, 0, 0);
         ::prctl(PR_CAPBSET_DROP, CAP_IPC_LOCK, 0, 0, 0);
       }
+      for (const auto& [k, v] : opt.env) ::setenv(k.c_str(), v.c_str(), 1);
       ::execl(trolleyd_bin().c_str(), "trolleyd", "--config", config.c_str(), static_cast<char*>(nullptr));
       ::_exit(127);
     }

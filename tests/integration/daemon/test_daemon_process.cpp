@@ -310,6 +310,42 @@ TEST(DaemonProcess, RunsOnWithClearWarningsWithoutRealtimePrivileges) {
   EXPECT_EQ(d.ctl({{"cmd", "stop"}})["ok"], true);
 }
 
+TEST(DaemonProcess, SdNotifyReadyStatusWatchdog) {
+  // A datagram socket standing in for systemd's notification socket (sd_notify(3) protocol).
+  Fixture f;
+  const fs::path ns = f.dir.path / "notify.sock";
+  int fd = ::socket(AF_UNIX, SOCK_DGRAM, 0);
+  sockaddr_un a{};
+  a.sun_family = AF_UNIX;
+  std::strncpy(a.sun_path, ns.c_str(), sizeof a.sun_path - 1);
+  ASSERT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+  timeval tv{0, 200000};
+  ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+  SpawnOptions so;
+  so.env = {{"NOTIFY_SOCKET", ns.string()}, {"WATCHDOG_USEC", "400000"}};
+  Daemon d(f.cfg, f.sock, f.log, so);
+  ASSERT_TRUE(d.wait_ready()) << d.log();
+  std::string all;
+  int watchdogs = 0;
+  const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(1500);
+  while (std::chrono::steady_clock::now() < end) {
+    char buf[4096];
+    const ssize_t n = ::recv(fd, buf, sizeof buf, 0);
+    if (n > 0) {
+      const std::string m(buf, static_cast<size_t>(n));
+      all += m + "|";
+      if (m.find("WATCHDOG=1") != std::string::npos) ++watchdogs;
+    }
+  }
+  ::close(fd);
+  EXPECT_NE(all.find("READY=1"), std::string::npos) << all;
+  EXPECT_NE(all.find("STATUS=idle"), std::string::npos) << all;
+  // Kicked at least every half interval (200 ms) over 1.5 s; 3 allows for start-up and load.
+  EXPECT_GE(watchdogs, 3) << all;
+  d.signal(SIGTERM);
+  d.wait_exit();
+}
+
 TEST(DaemonProcess, CheckConfigReportsFileLineKey) {
   TempDir t;
   write_text(t.path / "bad.toml", "[logging]\nfdatasync_interval_ms = 0\nbogus = 1\n[[sensor]]\nname = \"g\"\nkind = \"sonar\"\n");

@@ -5,6 +5,7 @@
 // host clock model (gps_of_host) are what the run is compared with.
 #include <thread>
 
+#include "daq/core/system.hpp"
 #include "harness.hpp"
 #include "tools/trolley-sim/devices/devices.hpp"
 #include "tools/trolley-sim/model/events.hpp"
@@ -37,6 +38,10 @@ struct SimRun {
     auto sc = trolley::sim::load_scenario(scenario_file, error);
     if (!sc) return false;
     scenario = *sc;
+    // The emulated hardware must keep real time on a loaded 2-core test machine, like the
+    // daemon's drivers (SCHED_FIFO 50 below, as a deployment configures them): where permitted,
+    // the device threads created from here inherit SCHED_FIFO 40; elsewhere this is a no-op.
+    (void)trolley::daq::apply_thread_rt(40, -1);
     simd::DevicesOptions o = simd::options_from_scenario(scenario);
     o.gps_link = (dir.path / "gps").string();
     o.pps_socket = (dir.path / "pps.sock").string();
@@ -53,11 +58,11 @@ struct SimRun {
                     "[logging]\ndata_dir = \"" + data.string() + "\"\nmin_free_disk_mib = 1\n"
                     "[timing]\npps = \"socket\"\npps_path = \"" + o.pps_socket + "\"\n"
                     "[[sensor]]\nname = \"gps0\"\nkind = \"nmea-gps\"\ndevice = \"" + o.gps_link +
-                    "\"\nbaud = " + std::to_string(o.gps_baud) + "\n"
+                    "\"\nbaud = " + std::to_string(o.gps_baud) + "\nrt_priority = 50\n"
                     "[[sensor]]\nname = \"adc\"\nkind = \"adc-modbus\"\nhost = \"127.0.0.1\"\nport = " + port +
-                    "\nrate_hz = " + std::to_string(kAdcRateHz) + "\n"
+                    "\nrate_hz = " + std::to_string(kAdcRateHz) + "\nrt_priority = 50\n"
                     "[[sensor]]\nname = \"odo\"\nkind = \"odometer-modbus\"\nhost = \"127.0.0.1\"\nport = " + port +
-                    "\nrate_hz = " + std::to_string(kOdoRateHz) + "\n");
+                    "\nrate_hz = " + std::to_string(kOdoRateHz) + "\nrt_priority = 50\n");
     daemon = std::make_unique<Daemon>(cfg, sock, dir.path / "trolleyd.log");
     if (!daemon->wait_ready()) {
       error = "trolleyd did not come up:\n" + daemon->log();
@@ -124,6 +129,7 @@ TEST(DaemonSim, EndToEndRecordMatchesTheSimulatedTrolley) {
   std::string got_nmea;
   uint64_t adc_frames = 0, odo_samples = 0, pps_events = 0, time_msgs = 0, fixes = 0;
   HostTime first_pulse, locked_at;
+  std::string clock_states;
   uint64_t checked_adc = 0;
   int64_t worst_adc_ns = 0;
   for (size_t i = 0; i < c.headers.size(); ++i) {
@@ -142,10 +148,11 @@ TEST(DaemonSim, EndToEndRecordMatchesTheSimulatedTrolley) {
         if (first_pulse.ns() == 0) first_pulse = h.host_time;
       }
     }
-    if (h.type == RecordType::ClockModel && locked_at.ns() == 0) {
+    if (h.type == RecordType::ClockModel) {
       trolley::log::ClockModelState m;
       ASSERT_TRUE(trolley::log::ClockModelState::decode(p, m));
-      if (m.state == trolley::log::ClockState::Locked) locked_at = h.host_time;
+      clock_states += std::string(trolley::log::clock_state_name(m.state)) + " ";
+      if (m.state == trolley::log::ClockState::Locked && locked_at.ns() == 0) locked_at = h.host_time;
     }
     if (h.source == adc && h.type == RecordType::AdcFrame) {
       ++adc_frames;
@@ -162,13 +169,16 @@ TEST(DaemonSim, EndToEndRecordMatchesTheSimulatedTrolley) {
   EXPECT_NEAR(static_cast<double>(fixes), epochs, 1.0);
   EXPECT_GE(time_msgs, 3 * pulses);
   EXPECT_EQ(pps_events, pulses) << "every simulated pulse logged";
-  const double dur = (c.manifest.stop_host - c.manifest.start_host).seconds();
+  // The window in which the daemon forwarded records into the run's rings.
+  const auto& rec = c.manifest.extras["recording"];
+  const double dur = static_cast<double>(rec["detached_host_ns"].get<int64_t>() - rec["attached_host_ns"].get<int64_t>()) * 1e-9;
   // ADC and odometer: rate x duration within 0.5 % (+1 for the phase of start and stop).
   EXPECT_NEAR(static_cast<double>(adc_frames), kAdcRateHz * dur, 0.005 * kAdcRateHz * dur + 1) << dur;
   EXPECT_NEAR(static_cast<double>(odo_samples), kOdoRateHz * dur, 0.005 * kOdoRateHz * dur + 1) << dur;
   // LOCKED within 5 s of the first pulse.
   ASSERT_NE(first_pulse.ns(), 0);
-  ASSERT_NE(locked_at.ns(), 0) << "clock never locked";
+  ASSERT_NE(locked_at.ns(), 0) << "clock never locked; model states: " << clock_states
+                               << "\nstatus: " << r.status_at_end["clock"].dump();
   EXPECT_LE((locked_at - first_pulse).seconds(), 5.0);
   // GPS time tags of ADC frames within 1 ms of the simulator's truth once locked.
   EXPECT_GT(checked_adc, static_cast<uint64_t>(kAdcRateHz * 5));
@@ -176,7 +186,13 @@ TEST(DaemonSim, EndToEndRecordMatchesTheSimulatedTrolley) {
   // Status while recording had live rates and no errors.
   EXPECT_EQ(r.sensor_status("adc")["errors"], 0);
   EXPECT_NEAR(r.sensor_status("adc")["rate_hz"].get<double>(), kAdcRateHz, 2.0);
-  EXPECT_EQ(r.status_at_end["clock"]["state"], "locked");
+  EXPECT_EQ(r.status_at_end["clock"]["state"], "LOCKED");
+  std::printf("e2e: %.1f s recorded, %llu ADC frames, %llu odometer samples, %llu fixes, %llu pulses; "
+              "LOCKED %.2f s after the first pulse; worst ADC GPS tag error %.1f us over %llu frames\n",
+              dur, static_cast<unsigned long long>(adc_frames), static_cast<unsigned long long>(odo_samples),
+              static_cast<unsigned long long>(fixes), static_cast<unsigned long long>(pulses),
+              (locked_at - first_pulse).seconds(), static_cast<double>(worst_adc_ns) * 1e-3,
+              static_cast<unsigned long long>(checked_adc));
 }
 
 TEST(DaemonSim, DeviceFaultsAreCountedReportedAndRecoveredFrom) {
