@@ -16,11 +16,28 @@ inline thread_local bool t_counted = false;
 inline void count_this_thread() { t_counted = true; }
 }  // namespace trolley::testing::alloc
 
+namespace trolley::testing::alloc {
+inline void* counted_malloc(std::size_t n) {
+  if (t_counted && g_on.load(std::memory_order_relaxed)) g_count.fetch_add(1, std::memory_order_relaxed);
+  return std::malloc(n ? n : 1);
+}
+}  // namespace trolley::testing::alloc
+
+// Every non-aligned form, so that no allocation reaches the sanitizer's own operator new and is
+// then released through ours (ASan would report an alloc-dealloc mismatch).
 void* operator new(std::size_t n) {
-  if (trolley::testing::alloc::t_counted && trolley::testing::alloc::g_on.load(std::memory_order_relaxed))
-    trolley::testing::alloc::g_count.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n ? n : 1)) return p;
+  if (void* p = trolley::testing::alloc::counted_malloc(n)) return p;
   throw std::bad_alloc();
 }
+void* operator new[](std::size_t n) {
+  if (void* p = trolley::testing::alloc::counted_malloc(n)) return p;
+  throw std::bad_alloc();
+}
+void* operator new(std::size_t n, const std::nothrow_t&) noexcept { return trolley::testing::alloc::counted_malloc(n); }
+void* operator new[](std::size_t n, const std::nothrow_t&) noexcept { return trolley::testing::alloc::counted_malloc(n); }
 void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
+void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }

@@ -103,7 +103,17 @@ def relay(a, b):
                     os.write(dst, data)
 
 
+def exit_with_parent():
+    """A test that crashes must not leave its slave behind (holding the port and ctest's pipes)."""
+    parent = os.getppid()
+    while True:
+        time.sleep(0.2)
+        if os.getppid() != parent:
+            os._exit(0)
+
+
 def main():
+    threading.Thread(target=exit_with_parent, daemon=True).start()
     ap = argparse.ArgumentParser()
     ap.add_argument("--control", required=True)
     ap.add_argument("--tcp", type=int)

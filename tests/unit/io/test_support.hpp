@@ -207,12 +207,14 @@ class PyModbusServer {
     posix_spawn_file_actions_t fa;
     posix_spawn_file_actions_init(&fa);
     int p[2] = {-1, -1};
+    const std::string err_log = control_path_.string() + ".stderr";
     if (capture_stdout) {
-      if (::pipe(p) != 0) return false;
+      if (::pipe2(p, O_CLOEXEC) != 0) return false;
       posix_spawn_file_actions_adddup2(&fa, p[1], 1);
       posix_spawn_file_actions_addclose(&fa, p[0]);
+    } else {  // never the test's own stdout: ctest waits for every holder of that pipe
+      posix_spawn_file_actions_addopen(&fa, 1, (err_log + ".out").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     }
-    const std::string err_log = control_path_.string() + ".stderr";
     posix_spawn_file_actions_addopen(&fa, 2, err_log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     const int rc = posix_spawn(&pid_, argv[0], &fa, nullptr, argv.data(), environ);
     posix_spawn_file_actions_destroy(&fa);
