@@ -331,6 +331,7 @@ void read_root(Reader& r, Scenario& sc) {
     t.positive("epsilon_rad", m.epsilon_rad);
     t.num("box_temperature_c", m.box_temperature_c);
     t.nonneg("warmup_s", m.warmup_s);
+    t.num("zero_tempco_rad_per_c", m.zero_tempco_rad_per_c);
   });
   r.table("adc", [&](Reader& t) {
     t.positive("rate_hz", sc.adc.rate_hz);

@@ -82,6 +82,8 @@ struct InclinometerModel {
   double epsilon_rad = 1.5707963267948966 - 0.0003;  ///< axis angle (4.5), nominal pi/2
   double box_temperature_c = 40.0;     ///< heated box after warm-up
   double warmup_s = 0.0;               ///< time constant of the box warming from ambient
+  /// Zero drift per deg C of box temperature below its warm set point (shows during warm-up).
+  double zero_tempco_rad_per_c = 5e-6;
 };
 struct AdcModel {
   double rate_hz = 50.0;

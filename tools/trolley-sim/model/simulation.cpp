@@ -285,9 +285,10 @@ struct Simulation::Impl {
     const double uref = sc.adc.reference_v, ugnd = sc.adc.ground_v;
     auto volts = [&](double y, const ChannelParams& c) { return ugnd + (uref - ugnd) * (y - c.offset) / c.gain; };
     const double noise_incl = sc.inclinometer.noise_rad;
+    const double drift = sc.inclinometer.zero_tempco_rad_per_c * (sc.inclinometer.box_temperature_c - t_box);
     std::array<double, 8> v{};
-    v[0] = volts(incl_cross.output() + noise_incl * rng_adc.normal(), params.incl_cross);
-    v[1] = volts(incl_long.output() + noise_incl * rng_adc.normal(), params.incl_long);
+    v[0] = volts(incl_cross.output() + drift + noise_incl * rng_adc.normal(), params.incl_cross);
+    v[1] = volts(incl_long.output() - drift + noise_incl * rng_adc.normal(), params.incl_long);
     // Gauge levers (4.44)/(4.46): deflections to the rail running edges from the stops at
     // +-b/2, the base b dilated with the ambient temperature; the trolley's skew shifts both.
     const double b = params.gauge_base_m * (1.0 + sc.gauge_lever.dilatation_per_c *
