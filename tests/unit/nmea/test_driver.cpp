@@ -380,7 +380,7 @@ TEST(NmeaDriverFake, DisconnectIsReportedAndTheStreamReopenedWithBackoff) {
 
 TEST(NmeaDriverPty, DecodesSentencesWrittenToAPseudoTerminal) {
   // A pty pair opened here: the master plays the receiver, the driver reads the slave through
-  // io::SerialPort at 115 200 Bd.
+  // io::SerialPort at 115 200 Bd. Waits are generous (10 s / 20 s) for a loaded 2-core machine.
   const int master = posix_openpt(O_RDWR | O_NOCTTY);
   ASSERT_GE(master, 0);
   ASSERT_EQ(grantpt(master), 0);
@@ -397,10 +397,10 @@ TEST(NmeaDriverPty, DecodesSentencesWrittenToAPseudoTerminal) {
   NmeaDriver d(port, sink, cfg);
   std::jthread t([&](std::stop_token st) { d.run(st); });
   const std::string data = sentences_of("../shared/data/external/gpsd/nmea-fuzzy-cases.log");
-  for (int i = 0; i < 200 && d.status().state != "connected"; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  for (int i = 0; i < 2000 && d.status().state != "connected"; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(5));
   ASSERT_EQ(d.status().state, "connected");
   ASSERT_EQ(write(master, data.data(), data.size()), static_cast<ssize_t>(data.size()));
-  for (int i = 0; i < 400 && fixes < 14; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  for (int i = 0; i < 4000 && fixes < 14; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(5));
   t.request_stop();
   t.join();
   close(master);
