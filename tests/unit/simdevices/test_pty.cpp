@@ -2,6 +2,12 @@
 // reader is a separate process; both sides stamp with CLOCK_MONOTONIC.
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
+#include <poll.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
 #include <filesystem>
 
 #include "helpers.hpp"
@@ -183,6 +189,71 @@ TEST(SimDevicesPty, DisappearAndReturnSeenByPyserial) {
   }
   EXPECT_EQ(got, expected);
   EXPECT_NE(dev.summary().find("1 disappearances"), std::string::npos) << dev.summary();
+}
+
+}  // namespace
+}  // namespace trolley::sim::devices::test
+
+namespace trolley::sim::devices::test {
+namespace {
+
+// A reader like drivers/io's serial transport: stamp right after read() returns and back-date
+// by bytes x character time. With the emulator's pacing the estimate of each sentence's first
+// byte is never early and late only by the reader's wake-up latency. Prints the figures.
+TEST(SimDevicesPty, BackDatedFirstByteTimesRecoverTheSentenceStart) {
+  TempDir dir;
+  const uint32_t baud = 115200;
+  DeviceSet dev(options(dir, baud));
+  std::string error;
+  ASSERT_TRUE(dev.open(error)) << error;
+  const int fd = ::open((dir / "gps").c_str(), O_RDONLY | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
+  ASSERT_GE(fd, 0);
+  const int64_t char_ns = 10'000'000'000LL / baud;
+
+  const HostTime origin = host_now() + Duration::from_ms(50);
+  std::vector<Event> events;
+  std::vector<HostTime> starts;
+  for (int k = 0; k < 20; ++k) {
+    const HostTime t = origin + Duration::from_ms(50 * k);
+    events.push_back(NmeaOut{t, kDeviceGps, nmea("GPGGA,0800" + std::to_string(10 + k) +
+                                                 ".00,4657.0000,N,00726.4000,E,4,12,0.9,540.0,M,47.5,M,,")});
+    starts.push_back(t);
+  }
+  PlayerThread player(events, dev);
+  std::vector<int64_t> err_ns;
+  bool at_line_start = true;
+  const HostTime until = origin + Duration::from_ms(50 * 20 + 1000);
+  char buf[512];
+  while (host_now() < until && err_ns.size() < starts.size()) {
+    pollfd p{fd, POLLIN, 0};
+    if (::poll(&p, 1, 20) <= 0) continue;
+    const ssize_t n = ::read(fd, buf, sizeof buf);
+    const HostTime t_ret = host_now();
+    if (n <= 0) break;
+    for (ssize_t i = 0; i < n; ++i) {
+      // A sentence starts here: its first byte is (n - i) characters before the read returned.
+      if (buf[i] == '$' && at_line_start && err_ns.size() < starts.size()) {
+        const HostTime est = t_ret - Duration::from_ns((n - i) * char_ns);
+        err_ns.push_back((est - starts[err_ns.size()]).ns());
+      }
+      at_line_start = buf[i] == '\n';
+    }
+  }
+  ::close(fd);
+  player.join();
+  ASSERT_EQ(err_ns.size(), starts.size());
+  std::vector<int64_t> sorted = err_ns;
+  std::sort(sorted.begin(), sorted.end());
+  std::printf("back-dated first byte - true start at %u baud over %zu sentences: min %.3f ms, "
+              "median %.3f ms, max %.3f ms\n",
+              baud, sorted.size(), static_cast<double>(sorted.front()) * 1e-6,
+              static_cast<double>(sorted[sorted.size() / 2]) * 1e-6,
+              static_cast<double>(sorted.back()) * 1e-6);
+  // Never early: bytes are never delivered before their line time (20 ns for the integer
+  // character time). An unpaced pty would put the estimate up to a whole sentence (~7 ms)
+  // early whenever the reader is prompt. How late it is, is the reader's (and on a loaded
+  // machine the player's) wake-up latency, printed above: not asserted, it measures the host.
+  EXPECT_GE(sorted.front(), -20);
 }
 
 }  // namespace
