@@ -67,7 +67,7 @@ std::set<uint64_t> parse(std::span<const std::byte> img, ReadStats& st, uint64_t
 
 TEST(Corruption, FlippedBytesAreCountedAndEveryUndamagedRecordIsRecovered) {
   TempDir tmp("log-flip");
-  const auto l = make_segment(tmp, 2000);
+  const auto l = make_segment(tmp, 1000);
   std::mt19937_64 rng(1);
   for (int trial = 0; trial < 40; ++trial) {
     auto img = l.image;
@@ -151,8 +151,8 @@ TEST(Corruption, SplicedGarbageIncludingFakeSyncMarkers) {
 
 TEST(Corruption, TruncationAtEveryOffsetOfTheLastRecordsIsATailNotCorruption) {
   TempDir tmp("log-trunc");
-  const auto l = make_segment(tmp, 300);
-  const size_t from = l.records[296].first;
+  const auto l = make_segment(tmp, 60);
+  const size_t from = l.records[56].first;
   for (size_t len = from; len <= l.image.size(); ++len) {
     ReadStats st;
     uint64_t wrong = 0;
