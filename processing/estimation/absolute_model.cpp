@@ -118,10 +118,17 @@ void congruence(StateMatrix& P, const Sparse& M) {
 }
 
 void add_process_noise(StateMatrix& P, const SparseGamma& G) {
+  // Gamma Q Gamma^T, one column of Gamma at a time (Q is diagonal (5.76)).
+  double* d = P.data();
   for (int c = 0; c < 7; ++c) {
-    if (G.q[c] == 0.0) continue;
-    for (int a = 0; a < G.n[c]; ++a)
-      for (int b = 0; b < G.n[c]; ++b) P(G.r[c][a], G.r[c][b]) += G.q[c] * G.v[c][a] * G.v[c][b];
+    const double q = G.q[c];
+    const int n = G.n[c];
+    if (q == 0.0 || n == 0) continue;
+    int rr[6];
+    double vv[6];
+    for (int a = 0; a < n; ++a) rr[a] = G.r[c][a], vv[a] = G.v[c][a];
+    for (int a = 0; a < n; ++a)
+      for (int b = 0; b < n; ++b) d[rr[a] + N * rr[b]] += q * vv[a] * vv[b];
   }
 }
 
@@ -513,7 +520,7 @@ StateSigma default_initial_sigma() {
   return s;
 }
 
-StateSigma default_diffuse_sigma() { return 100.0 * default_initial_sigma(); }
+StateSigma default_diffuse_sigma() { return 1000.0 * default_initial_sigma(); }
 
 StateVector propagate(const StateVector& x, double dt_s) {
   Linearisation L;

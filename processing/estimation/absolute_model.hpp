@@ -156,8 +156,9 @@ using StateSigma = StateVector;
 /// E,N,H 1 m, l 0.01 m, v 0.5 m/s, tau 0.1 rad, kappa 0.01 1/m, beta 0.01 rad, n' 0.001 rad/m,
 /// mu 1e-3, s 0.01 m, alpha 0.01 rad, alpha0 0.005 rad.
 [[nodiscard]] StateSigma default_initial_sigma();
-/// Default diffuse prior of the backward filter: 100 x the initial sigma (its information is then
-/// < 1e-4 of one observation's and does not bias the smoother).
+/// Default diffuse prior of the backward filter: 1000 x the initial sigma. The prior's information
+/// leaks into the smoother as about (sigma_smoothed / sigma_diffuse)^2 x (prior offset), i.e.
+/// < 1e-5 sigma here; larger values start to cost digits in the first backward updates.
 [[nodiscard]] StateSigma default_diffuse_sigma();
 
 struct AbsoluteModelParams {

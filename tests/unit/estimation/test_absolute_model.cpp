@@ -1,0 +1,307 @@
+// Tests of the 13-state absolute model against closed forms and a synthetic track with known truth.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "processing/estimation/absolute_model.hpp"
+#include "tests/unit/estimation/synthetic_track.hpp"
+
+namespace trolley::estimation {
+namespace {
+
+using test::SimNoise;
+using test::SyntheticTrack;
+using test::TruthEpoch;
+
+double truth_value(const TruthEpoch& t, int s) {
+  switch (s) {
+    case kEasting: return t.E;
+    case kNorthing: return t.N;
+    case kSpeed: return t.v;
+    case kAzimuth: return t.tau;
+    case kCurvature: return t.kappa;
+    case kCantAngle: return t.beta;
+    case kCantRate: return t.cant_rate;
+    case kGauge: return t.gauge;
+    case kHeight: return t.H;
+    case kGradient: return t.alpha;
+    default: return NAN;
+  }
+}
+
+// Across-track error: the position error projected on the normal of the true azimuth.
+double across(const TruthEpoch& t, const StateColumns& x, Eigen::Index k) {
+  const double dE = x(kEasting, k) - t.E, dN = x(kNorthing, k) - t.N;
+  return dE * std::cos(t.tau) - dN * std::sin(t.tau);
+}
+
+struct Rms {
+  double sum = 0;
+  int n = 0;
+  void add(double e) { sum += e * e, ++n; }
+  double value() const { return std::sqrt(sum / n); }
+};
+
+// The circle model (5.45)-(5.50): many small steps on a circle of radius 100 m heading north
+// must land on the exact circle, right of the start for positive curvature (5.49).
+TEST(AbsoluteModel, PropagationFollowsCircleClosedForm) {
+  StateVector x = StateVector::Zero();
+  x(kSpeed) = 1.0;
+  x(kCurvature) = 0.01;
+  for (int i = 0; i < 1000; ++i) x = propagate(x, 0.01);  // 10 m of arc
+  const double theta = 0.1, R = 100.0;
+  // Local error per step O(v^3 kappa^2 dt^3 / 6) -> < 1e-8 m over 1000 steps.
+  EXPECT_NEAR(x(kEasting), R * (1 - std::cos(theta)), 1e-6);
+  EXPECT_NEAR(x(kNorthing), R * std::sin(theta), 1e-6);
+  EXPECT_NEAR(x(kAzimuth), theta, 1e-12);
+  EXPECT_NEAR(x(kChainage), 10.0, 1e-12);
+}
+
+// Gauge is decoupled from every other state (5.58), (5.72): with zero gauge process noise the
+// smoothed gauge at every epoch and the final forward estimate are the weighted mean of the prior
+// and all observations: 1/P = 1/P0 + n/r, x = P (x0/P0 + sum z / r).
+TEST(AbsoluteModel, GaugeIsTheClosedFormWeightedMeanWithoutProcessNoise) {
+  std::vector<EpochObservations> e(50);
+  AbsoluteModelParams p;
+  p.process.gauge_rate_m_per_m = 0.0;
+  p.gating.enabled = false;
+  double sum = 0;
+  for (std::size_t k = 0; k < e.size(); ++k) {
+    e[k].t = GpsTime::from_ns(static_cast<int64_t>(k) * 200'000'000);
+    e[k].mask = kObsGauge;
+    e[k].gauge_m = 1.435 + 0.001 * std::sin(static_cast<double>(k) * 1.7);
+    sum += e[k].gauge_m;
+  }
+  const double r = p.noise.gauge_m * p.noise.gauge_m;
+  const double P0 = p.initial_sigma(kGauge) * p.initial_sigma(kGauge);
+  const double x0 = e[0].gauge_m;  // initial_state_from_data takes the first reading
+  const double n = static_cast<double>(e.size());
+  const double P = 1.0 / (1.0 / P0 + n / r);
+  const double xm = P * (x0 / P0 + sum / r);
+  const SmootherResult res = smooth(e, p);
+  ASSERT_TRUE(res.ok) << res.error;
+  // The backward filter's diffuse prior (sigma 1 m) adds 1e-6 of one observation's information:
+  // 1e-12 m level; 1e-10 m leaves room for rounding.
+  for (Eigen::Index k = 0; k < res.smoothed.x.cols(); ++k) {
+    EXPECT_NEAR(res.smoothed.x(kGauge, k), xm, 1e-10);
+    EXPECT_NEAR(res.smoothed.sigma(kGauge, k), std::sqrt(P), 1e-10);
+  }
+  EXPECT_NEAR(res.forward.x(kGauge, 49), xm, 1e-12);
+  EXPECT_NEAR(res.forward.sigma(kGauge, 49), std::sqrt(P), 1e-12);
+}
+
+// Smoothers on the same model: about a fixed reference trajectory the model is exactly linear,
+// and the RTS smoother and the two-filter smoother must agree to rounding and to the leakage of
+// the backward filter's diffuse prior, (sigma / sigma_diffuse)^2 x its offset: < 1e-5 sigma with
+// the default diffuse prior (measured 7e-6 sigma worst, on the chainage at the last epoch).
+TEST(AbsoluteModel, RtsAndTwoFilterSmootherAgreeOnLinearisedModel) {
+  const SyntheticTrack track(200.0);
+  const SimNoise nz;
+  std::vector<TruthEpoch> truth;
+  const auto e = test::simulate(track, test::uniform_times(150.0, 0.2), 5, nz, truth);
+  AbsoluteModelParams p = test::params_for(nz);
+  p.gating.enabled = false;  // identical data in both
+  const SmootherResult first = smooth(e, p);
+  ASSERT_TRUE(first.ok) << first.error;
+  std::vector<StateVector> ref(e.size());
+  for (std::size_t k = 0; k < e.size(); ++k) ref[k] = first.smoothed.x.col(static_cast<Eigen::Index>(k));
+  SmootherOptions two;
+  two.reference = ref;
+  SmootherOptions rts = two;
+  rts.kind = SmootherKind::Rts;
+  const SmootherResult a = smooth(e, p, two);
+  const SmootherResult b = smooth(e, p, rts);
+  ASSERT_TRUE(a.ok && b.ok);
+  double worst_x = 0, worst_s = 0;
+  for (Eigen::Index k = 0; k < a.smoothed.x.cols(); ++k)
+    for (int s = 0; s < kStateCount; ++s) {
+      const double sg = a.smoothed.sigma(s, k);
+      ASSERT_GT(sg, 0.0) << state_name(s);
+      worst_x = std::max(worst_x, std::fabs(a.smoothed.x(s, k) - b.smoothed.x(s, k)) / sg);
+      worst_s = std::max(worst_s, std::fabs(a.smoothed.sigma(s, k) - b.smoothed.sigma(s, k)) / sg);
+    }
+  EXPECT_LT(worst_x, 1e-4);
+  EXPECT_LT(worst_s, 1e-4);
+  // The EKF pair differs by more: the EKF's forward and backward passes linearise at different
+  // estimates (and Gamma, Q depend on the estimated speed), the RTS pass only at the forward one.
+  // In the last seconds the backward EKF still runs on its diffuse start, so the comparison skips
+  // 5 s at both ends; inside, a fraction of sigma is the bound.
+  SmootherOptions ekf_rts;
+  ekf_rts.kind = SmootherKind::Rts;
+  const SmootherResult c = smooth(e, p, ekf_rts);
+  double worst_ekf = 0;
+  for (Eigen::Index k = 25; k + 25 < c.smoothed.x.cols(); ++k)
+    for (int s = 0; s < kStateCount; ++s)
+      worst_ekf = std::max(worst_ekf, std::fabs(first.smoothed.x(s, k) - c.smoothed.x(s, k)) / c.smoothed.sigma(s, k));
+  EXPECT_LT(worst_ekf, 0.3);
+}
+
+// Synthetic truth: the smoother beats the forward filter and the raw observations, and its errors
+// are consistent with its sigma.
+TEST(AbsoluteModel, SmootherIsAccurateAndConsistentOnSyntheticTrack) {
+  const SyntheticTrack track(400.0);
+  const SimNoise nz;
+  std::vector<TruthEpoch> truth;
+  const auto e = test::simulate(track, test::uniform_times(320.0, 0.2), 5, nz, truth);
+  const AbsoluteModelParams p = test::params_for(nz);
+  const SmootherResult r = smooth(e, p);
+  ASSERT_TRUE(r.ok) << r.error;
+  Rms at_f, at_s, at_raw, h_f, h_s, b_f, b_s, g_s;
+  int inside = 0, total = 0;
+  // Skip 10 s at both ends (start-up transients of the filters).
+  for (std::size_t k = 50; k + 50 < e.size(); ++k) {
+    const auto kk = static_cast<Eigen::Index>(k);
+    const TruthEpoch& t = truth[k];
+    at_f.add(across(t, r.forward.x, kk));
+    at_s.add(across(t, r.smoothed.x, kk));
+    if (e[k].mask & kObsPosition) at_raw.add((e[k].E_m - t.E) * std::cos(t.tau) - (e[k].N_m - t.N) * std::sin(t.tau));
+    h_f.add(r.forward.x(kHeight, kk) - t.H);
+    h_s.add(r.smoothed.x(kHeight, kk) - t.H);
+    b_f.add(r.forward.x(kCantAngle, kk) - t.beta);
+    b_s.add(r.smoothed.x(kCantAngle, kk) - t.beta);
+    g_s.add(r.smoothed.x(kGauge, kk) - t.gauge);
+    for (int s : {kEasting, kNorthing, kHeight, kCantAngle, kGauge, kGradient}) {
+      ++total;
+      if (std::fabs(r.smoothed.x(s, kk) - truth_value(t, s)) <= 3.0 * r.smoothed.sigma(s, kk)) ++inside;
+    }
+  }
+  EXPECT_LT(at_s.value(), at_f.value());
+  EXPECT_LT(at_s.value(), 0.5 * at_raw.value());  // filtering must gain over single fixes
+  EXPECT_LT(h_s.value(), h_f.value());
+  EXPECT_LT(b_s.value(), b_f.value());
+  EXPECT_LT(g_s.value(), nz.gauge_m);
+  // 3 sigma holds for 99.7 % of Gaussian errors; model errors on clothoids (the circle model's
+  // approximation) are allowed a few per cent.
+  EXPECT_GT(static_cast<double>(inside) / total, 0.95) << inside << " of " << total;
+  // Odometer scale and gradient offset are observable with GPS.
+  const auto mid = static_cast<Eigen::Index>(e.size() / 2);
+  EXPECT_NEAR(r.smoothed.x(kOdometerScale, mid), nz.odometer_scale, 3 * r.smoothed.sigma(kOdometerScale, mid) + 1e-5);
+  EXPECT_NEAR(r.smoothed.x(kGradientOffset, mid), nz.gradient_offset_rad,
+              3 * r.smoothed.sigma(kGradientOffset, mid) + 1e-4);
+  EXPECT_EQ(r.forward_stats.epochs, e.size());
+}
+
+// A GPS outage is bridged by odometer and inclinations: sigma grows honestly inside it, the
+// errors stay within it, and the gap is marked.
+TEST(AbsoluteModel, GpsOutageIsBridgedWithGrowingSigma) {
+  const SyntheticTrack track(400.0);
+  const SimNoise nz;
+  std::vector<TruthEpoch> truth;
+  auto e = test::simulate(track, test::uniform_times(320.0, 0.2), 5, nz, truth);
+  const double t_out0 = 100.0, t_out1 = 160.0;  // 60 s tunnel, ~72 m
+  for (std::size_t k = 0; k < e.size(); ++k)
+    if (truth[k].t_s > t_out0 && truth[k].t_s < t_out1) e[k].mask &= static_cast<uint8_t>(~(kObsPosition | kObsHeight));
+  const SmootherResult r = smooth(e, test::params_for(nz));
+  ASSERT_TRUE(r.ok);
+  auto idx = [&](double t) { return static_cast<Eigen::Index>(std::lround(t / 0.2)); };
+  const Eigen::Index before = idx(90.0), middle = idx(130.0), late = idx(159.0);
+  EXPECT_GT(r.smoothed.sigma(kEasting, middle), 3.0 * r.smoothed.sigma(kEasting, before));
+  EXPECT_GT(r.forward.sigma(kNorthing, late), r.forward.sigma(kNorthing, middle));
+  EXPECT_GT(r.forward.sigma(kHeight, late), r.forward.sigma(kHeight, middle));
+  // The gap at mid-outage: to the nearer of the last fix before and the first fix after it.
+  double last_fix = -1, next_fix = -1;
+  for (std::size_t k = 0; k < e.size(); ++k)
+    if (e[k].mask & kObsPosition) {
+      if (truth[k].t_s <= 130.0) last_fix = truth[k].t_s;
+      else if (next_fix < 0) next_fix = truth[k].t_s;
+    }
+  EXPECT_NEAR(r.position_gap_s(middle), std::min(truth[static_cast<std::size_t>(middle)].t_s - last_fix,
+                                                 next_fix - truth[static_cast<std::size_t>(middle)].t_s), 1e-5);
+  EXPECT_GT(r.position_gap_s(middle), 29.0);
+  EXPECT_EQ(r.position_gap_s(before), 0.0);
+  int inside = 0, total = 0;
+  for (Eigen::Index k = idx(t_out0); k < idx(t_out1); ++k) {
+    const TruthEpoch& t = truth[static_cast<std::size_t>(k)];
+    for (int s : {kEasting, kNorthing, kHeight}) {
+      ++total;
+      if (std::fabs(r.smoothed.x(s, k) - truth_value(t, s)) <= 3.0 * r.smoothed.sigma(s, k)) ++inside;
+    }
+  }
+  EXPECT_GT(static_cast<double>(inside) / total, 0.95);
+}
+
+// Innovation gating: a 1 m blunder in one fix is rejected, counted, and does not move the track.
+TEST(AbsoluteModel, GatingRejectsAndCountsGpsBlunder) {
+  const SyntheticTrack track(200.0);
+  const SimNoise nz;
+  std::vector<TruthEpoch> truth;
+  auto e = test::simulate(track, test::uniform_times(150.0, 0.2), 5, nz, truth);
+  const std::size_t bad = 400;  // t = 80 s, a GPS epoch (400 % 5 == 0)
+  ASSERT_TRUE(e[bad].mask & kObsPosition);
+  e[bad].E_m += 1.0;
+  const SmootherResult r = smooth(e, test::params_for(nz));
+  ASSERT_TRUE(r.ok);
+  EXPECT_GE(r.forward_stats.rejected[0], 1u);
+  EXPECT_TRUE(r.forward_rejected[bad] & kObsPosition);
+  EXPECT_TRUE(r.backward_rejected[bad] & kObsPosition);
+  EXPECT_LT(std::fabs(r.smoothed.x(kEasting, static_cast<Eigen::Index>(bad)) - truth[bad].E), 0.02);
+  // Without gating the blunder pulls the estimate.
+  AbsoluteModelParams p = test::params_for(nz);
+  p.gating.enabled = false;
+  const SmootherResult u = smooth(e, p);
+  EXPECT_GT(std::fabs(u.smoothed.x(kEasting, static_cast<Eigen::Index>(bad)) - truth[bad].E), 0.05);
+  EXPECT_EQ(u.forward_stats.total_rejected(), 0u);
+}
+
+// (5.4.3): held parameters stay at their value with zero sigma.
+TEST(AbsoluteModel, HeldOdometerScaleAndGradientOffsetStayFixed) {
+  const SyntheticTrack track(200.0);
+  const SimNoise nz;
+  std::vector<TruthEpoch> truth;
+  const auto e = test::simulate(track, test::uniform_times(150.0, 0.2), 5, nz, truth);
+  AbsoluteModelParams p = test::params_for(nz);
+  p.fix_odometer_scale = true;
+  p.odometer_scale = nz.odometer_scale;
+  p.fix_gradient_offset = true;
+  p.gradient_offset_rad = nz.gradient_offset_rad;
+  for (SmootherKind kind : {SmootherKind::TwoFilter, SmootherKind::Rts}) {
+    SmootherOptions o;
+    o.kind = kind;
+    const SmootherResult r = smooth(e, p, o);
+    ASSERT_TRUE(r.ok);
+    for (Eigen::Index k = 0; k < r.smoothed.x.cols(); ++k) {
+      ASSERT_EQ(r.smoothed.x(kOdometerScale, k), nz.odometer_scale);
+      ASSERT_EQ(r.smoothed.sigma(kOdometerScale, k), 0.0);
+      ASSERT_EQ(r.forward.x(kGradientOffset, k), nz.gradient_offset_rad);
+      ASSERT_EQ(r.smoothed.sigma(kGradientOffset, k), 0.0);
+      ASSERT_TRUE(std::isfinite(r.smoothed.x(kEasting, k)));
+    }
+  }
+}
+
+// Variable epoch intervals (0.1 .. 0.4 s) with GPS at irregular epochs: still consistent.
+TEST(AbsoluteModel, VariableIntervalsStayConsistent) {
+  const SyntheticTrack track(300.0);
+  const SimNoise nz;
+  std::vector<double> times;
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(0.1, 0.4);
+  for (double t = 0; t < 230.0; t += u(rng)) times.push_back(t);
+  std::vector<TruthEpoch> truth;
+  const auto e = test::simulate(track, times, 4, nz, truth);
+  const SmootherResult r = smooth(e, test::params_for(nz));
+  ASSERT_TRUE(r.ok);
+  int inside = 0, total = 0;
+  for (std::size_t k = 40; k + 40 < e.size(); ++k)
+    for (int s : {kEasting, kNorthing, kHeight, kCantAngle, kGauge}) {
+      ++total;
+      const auto kk = static_cast<Eigen::Index>(k);
+      if (std::fabs(r.smoothed.x(s, kk) - truth_value(truth[k], s)) <= 3.0 * r.smoothed.sigma(s, kk)) ++inside;
+    }
+  EXPECT_GT(static_cast<double>(inside) / total, 0.95);
+}
+
+TEST(AbsoluteModel, RejectsDecreasingTimesAndEmptyInput) {
+  std::vector<EpochObservations> e(3);
+  e[0].t = GpsTime::from_ns(10);
+  e[1].t = GpsTime::from_ns(5);
+  e[2].t = GpsTime::from_ns(20);
+  const SmootherResult r = smooth(e, {});
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.error.find("index 1"), std::string::npos);
+  EXPECT_FALSE(smooth(std::span<const EpochObservations>{}, {}).ok);
+}
+
+}  // namespace
+}  // namespace trolley::estimation

@@ -1,0 +1,1 @@
+trolley_test(test_filters SOURCES test_filters.cpp DEPS trolley::filters)
