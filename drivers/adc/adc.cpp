@@ -173,6 +173,7 @@ void AdcDriver::run_iio(std::stop_token stop) {
   const Duration period = Duration::from_seconds(1.0 / config_.rate_hz);
   std::vector<std::byte> buf;
   std::vector<int> map;
+  HostTime last_scan = host_now(), last_stall_report;
   while (!stop.stop_requested()) {
     if (!buffer.is_open()) {
       std::string error;
@@ -189,12 +190,22 @@ void AdcDriver::run_iio(std::stop_token stop) {
       for (const std::string& name : config_.iio.channels) map.push_back(buffer.layout().find(name));
       buf.assign(buffer.layout().scan_bytes * 64, std::byte{0});
       reporter_.connected(config_.iio.device + " (" + std::to_string(buffer.layout().scan_bytes) + " B/scan)");
+      last_scan = host_now();
     }
     size_t scans = 0;
     HostTime t_read;
     std::string error;
     const auto st = buffer.read(buf, scans, t_read, Duration::from_ms(100), error);
-    if (st == io::IioBuffer::Status::Timeout) continue;
+    if (st == io::IioBuffer::Status::Timeout) {
+      // A buffered converter delivers continuously: silence beyond max(1 s, 10 periods) means a
+      // stopped trigger or a wedged device. Counted and reported (rate-limited), reading goes on.
+      const Duration silent = host_now() - last_scan;
+      if (silent > std::max(Duration::from_s(1), period * 10) && host_now() - last_stall_report > Duration::from_s(1)) {
+        reporter_.error("stall: no scans for " + std::to_string(silent.ns() / 1000000) + " ms");
+        last_stall_report = host_now();
+      }
+      continue;
+    }
     if (st != io::IioBuffer::Status::Scans) {
       reporter_.disconnected(config_.iio.device + ": " + error);
       buffer.close();
@@ -202,6 +213,8 @@ void AdcDriver::run_iio(std::stop_token stop) {
       continue;
     }
     backoff.reset();
+    last_scan = t_read;
+    reporter_.ok();
     const io::IioScanLayout& layout = buffer.layout();
     const size_t sb = layout.scan_bytes;
     for (size_t s = 0; s < scans; ++s) {

@@ -265,6 +265,9 @@ TEST(AdcIioFakeSysfsAndFifoSeam, FramesFromKernelScansWithTimestamps) {
   scan(-32768, 32767, 7'010'000'000);
   ASSERT_EQ(write(wfd, bytes.data(), bytes.size()), static_cast<ssize_t>(bytes.size()));
   ASSERT_TRUE(CaptureSink::wait_for([&] { return sink.count(log::RecordType::AdcFrame) >= 2; }, 5));
+  // No more scans: after max(1 s, 10 periods) the silence is a counted, reported error.
+  ASSERT_TRUE(CaptureSink::wait_for([&] { return drv.status().errors >= 1; }, 5));
+  EXPECT_NE(drv.status().last_error.find("stall"), std::string::npos) << drv.status().last_error;
   th.request_stop();
   th.join();
   std::vector<HostTime> t;
