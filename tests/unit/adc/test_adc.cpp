@@ -160,6 +160,36 @@ TEST(AdcPymodbusTcp, FramesAtRateWithRawAndVoltsThenErrorsAndRecovery) {
   EXPECT_EQ(drv.status().state, "stopped");
 }
 
+// Header time is mid-scan: the slave answers 60 ms late, so a scan spans >= 60 ms and its stamp
+// lies half a scan before the frame is pushed (which happens right after the answer).
+TEST(AdcPymodbusTcp, HostTimeIsMidScan) {
+  TempDir dir;
+  PyModbusServer server(dir.path());
+  server.control(R"({"input": [1, 2, 3, 4, 5, 6, 7, 8], "stall_s": 0.06})");
+  const uint16_t port = server.start_tcp();
+  ASSERT_NE(port, 0);
+  AdcConfig cfg;
+  cfg.rate_hz = 5;
+  cfg.modbus.port = port;
+  cfg.modbus.response_timeout = Duration::from_ms(500);
+  CaptureSink sink;
+  AdcDriver drv(cfg, sink);
+  std::jthread th([&](std::stop_token st) { drv.run(st); });
+  ASSERT_TRUE(CaptureSink::wait_for([&] { return sink.count(log::RecordType::AdcFrame) >= 3; }, 10));
+  th.request_stop();
+  th.join();
+  for (const auto& r : sink.of(log::RecordType::AdcFrame)) {
+    log::AdcFrame f;
+    ASSERT_TRUE(log::AdcFrame::decode(r.payload, f));
+    EXPECT_GE(f.scan_duration.ns(), 60'000'000);
+    EXPECT_LT(f.scan_duration.ns(), 400'000'000);
+    const Duration to_push = r.pushed_at - r.host_time;
+    EXPECT_GE(to_push.ns(), f.scan_duration.ns() / 2);
+    // Encoding and pushing the frame after the answer: well under 20 ms even on a loaded machine.
+    EXPECT_LT(to_push.ns(), f.scan_duration.ns() / 2 + 20'000'000);
+  }
+}
+
 TEST(AdcPymodbusTcp, ServerDownAtStartIsRetriedWithBackoff) {
   TempDir dir;
   AdcConfig cfg;

@@ -34,14 +34,16 @@ struct CapturedRecord {
   HostTime host_time;
   std::vector<std::byte> payload;
   uint32_t flags;
+  HostTime pushed_at;  ///< CLOCK_MONOTONIC when push() was called
 };
 
 /// Keeps every record pushed; thread-safe.
 class CaptureSink final : public log::RecordSink {
  public:
   bool push(log::RecordType type, HostTime host_time, std::span<const std::byte> payload, uint32_t flags) override {
+    const HostTime now = host_now();
     std::lock_guard lock(mutex_);
-    records_.push_back({type, host_time, {payload.begin(), payload.end()}, flags});
+    records_.push_back({type, host_time, {payload.begin(), payload.end()}, flags, now});
     return true;
   }
   std::vector<CapturedRecord> of(log::RecordType type) const {
