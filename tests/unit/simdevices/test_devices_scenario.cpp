@@ -1,4 +1,4 @@
-// Devices mode driven by the real generator (config/scenarios/short-gps.toml, first ~3.5 s):
+// Devices mode driven by the real generator (config/scenarios/short-gps.toml, first ~3 s):
 // pyserial, pymodbus and a Python PPS receiver read all three devices at once, and what they
 // read is compared with a second, identical generator (same scenario, seed and host origin:
 // the generator is deterministic), not with anything the player reports.
@@ -35,7 +35,7 @@ TEST(SimDevicesScenario, ShortGpsPlaysNmeaModbusAndPpsAsTheGeneratorSays) {
   ASSERT_TRUE(dev.open(error)) << error;
   EXPECT_EQ(dev.options().gps_baud, sc->gps.baud);
 
-  const double seconds = 3.6;
+  const double seconds = 4.2;  // of reading; the scenario starts 1 s into it
   PythonClient pps("pps_receive.py", {o.pps_socket, std::to_string(seconds)});
   PythonClient ser("serial_read.py", {o.gps_link, std::to_string(sc->gps.baud), std::to_string(seconds)});
   PythonClient mb("modbus_poll.py", {std::to_string(dev.modbus_port()), std::to_string(seconds)});
@@ -44,7 +44,8 @@ TEST(SimDevicesScenario, ShortGpsPlaysNmeaModbusAndPpsAsTheGeneratorSays) {
   ASSERT_TRUE(ser.next(j));
   ASSERT_TRUE(mb.next(j));
 
-  const HostTime origin = host_now() + Duration::from_ms(300);
+  // 1 s lead: building the generator and its first events is slow in sanitizer builds.
+  const HostTime origin = host_now() + Duration::from_ms(1000);
   auto source = make_simulation_source(*sc, seed, origin);
   PlayStats st;
   std::jthread player([&](std::stop_token stop) { st = play(*source, dev, stop); });
@@ -62,6 +63,7 @@ TEST(SimDevicesScenario, ShortGpsPlaysNmeaModbusAndPpsAsTheGeneratorSays) {
 
   // The reference: the same generator again, up to the end of the reading.
   Simulation ref(*sc, seed, origin);
+  // (every reader has ended by origin + seconds: they started before origin)
   const HostTime until = origin + Duration::from_seconds(seconds);
   std::vector<NmeaOut> nmea_ref;
   std::vector<PpsOut> pps_ref;
@@ -111,7 +113,7 @@ TEST(SimDevicesScenario, ShortGpsPlaysNmeaModbusAndPpsAsTheGeneratorSays) {
     got.push_back(text + "\r\n");
     if (text.size() > 6 && text.compare(3, 3, "GGA") == 0) gga_t.push_back(l["t_end_ns"].get<int64_t>());
   }
-  ASSERT_GE(got.size(), 10u) << "fewer than two epochs of NMEA in 3.6 s";
+  ASSERT_GE(got.size(), 10u) << "fewer than two epochs of NMEA in 3.2 s";
   ASSERT_LE(got.size(), expected_lines.size());
   for (size_t i = 0; i < got.size(); ++i) EXPECT_EQ(got[i], expected_lines[i]) << i;
   // Sentence rate: one GGA per epoch at [gps] rate_hz; consecutive GGA arrivals differ by one
