@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 
 namespace trolley::estimation {
 namespace {
@@ -132,7 +133,10 @@ void add_process_noise(StateMatrix& P, const SparseGamma& G) {
   }
 }
 
-void symmetrise(StateMatrix& P) { P = 0.5 * (P + P.transpose()).eval(); }  // (5.30)-(5.31)
+void symmetrise(StateMatrix& P) {  // (5.30)-(5.31), in place
+  for (int j = 0; j < N; ++j)
+    for (int i = 0; i < j; ++i) P(i, j) = P(j, i) = 0.5 * (P(i, j) + P(j, i));
+}
 
 // (I + M)^-1 - I = -M + M^2 (M is nilpotent with M^3 = 0 for (5.58)).
 Sparse inverse_of(const Sparse& M) {
@@ -158,18 +162,29 @@ double wrap_pi(double a) {
 
 // ---- measurement updates ---------------------------------------------------------------------
 
-// Joseph form (5.29) for one scalar observation with sparse row h: P = (I-Kh^T) P (I-Kh^T)^T + K r K^T.
+// Joseph form (5.29) for one scalar observation with sparse row h:
+//   P+ = (I - K h^T) P (I - K h^T)^T + K r K^T.
+// With u = P h, A = (I - K h^T) P = P - K u^T and w = A h = u - K (h^T u), the product is
+//   P+_ij = P_ij - K_i u_j - w_i K_j + r K_i K_j,
+// evaluated on the upper triangle and mirrored, so the result is exactly symmetric ((5.31) holds
+// by construction). O(n^2), no temporaries.
 void joseph_scalar(StateVector& x, StateMatrix& P, const int* idx, const double* h, int nh, double innov, double r,
                    double s) {
-  StateVector u = StateVector::Zero();
-  for (int j = 0; j < nh; ++j) u.noalias() += h[j] * P.col(idx[j]);
-  const StateVector K = u / s;
-  x.noalias() += K * innov;
-  const StateMatrix A = P - K * u.transpose();  // (I - K h^T) P, with h^T P = u^T
-  StateVector w = StateVector::Zero();
-  for (int j = 0; j < nh; ++j) w.noalias() += h[j] * A.col(idx[j]);  // A h
-  P = A - w * K.transpose() + r * (K * K.transpose());
-  symmetrise(P);
+  double u[N], K[N], w[N];
+  for (int i = 0; i < N; ++i) {
+    double acc = 0.0;
+    for (int j = 0; j < nh; ++j) acc += h[j] * P(i, idx[j]);
+    u[i] = acc;
+  }
+  double hu = 0.0;
+  for (int j = 0; j < nh; ++j) hu += h[j] * u[idx[j]];
+  for (int i = 0; i < N; ++i) {
+    K[i] = u[i] / s;
+    x(i) += K[i] * innov;
+  }
+  for (int i = 0; i < N; ++i) w[i] = u[i] - K[i] * hu;
+  for (int j = 0; j < N; ++j)
+    for (int i = 0; i <= j; ++i) P(i, j) = P(j, i) = P(i, j) - K[i] * u[j] - w[i] * K[j] + r * K[i] * K[j];
 }
 
 struct GateState {
@@ -364,17 +379,51 @@ void predict_backward(StateVector& x, StateMatrix& P, double dt, const AbsoluteM
     const StateVector target = x;
     linearise(target, dt, p, L);
     StateVector y = target - (L.fx - target);
-    for (int it = 0; it < 3; ++it) {
-      linearise(y, dt, p, L);
-      const Sparse Mi = inverse_of(L.M);
-      y -= apply(Mi, L.fx - target);
-    }
+    // One Newton step suffices: the first-order start is off by O(dt^2) in the rates, the step
+    // leaves O(dt^4) (the unit tests check the two-filter smoother against RTS).
+    linearise(y, dt, p, L);
+    y -= apply(inverse_of(L.M), L.fx - target);
     linearise(y, dt, p, L);
     x = y;
   }
   add_process_noise(P, L.G);
   congruence(P, inverse_of(L.M));
   symmetrise(P);
+}
+
+// Cholesky A = L L^T of a symmetric positive definite 13 x 13 matrix (lower triangle of L in a
+// plain array, row-major) -- small loops beat the generic blocked paths at this size.
+bool cholesky13(const StateMatrix& A, double L[N][N]) {
+  for (int j = 0; j < N; ++j) {
+    double d = A(j, j);
+    for (int k = 0; k < j; ++k) d -= L[j][k] * L[j][k];
+    if (!(d > 0.0)) return false;
+    const double ljj = std::sqrt(d);
+    L[j][j] = ljj;
+    const double inv = 1.0 / ljj;
+    for (int i = j + 1; i < N; ++i) {
+      double a = A(i, j);
+      for (int k = 0; k < j; ++k) a -= L[i][k] * L[j][k];
+      L[i][j] = a * inv;
+    }
+  }
+  return true;
+}
+// Solves L y = b in place.
+void forward_subst(const double L[N][N], double* b) {
+  for (int i = 0; i < N; ++i) {
+    double a = b[i];
+    for (int k = 0; k < i; ++k) a -= L[i][k] * b[k];
+    b[i] = a / L[i][i];
+  }
+}
+// Solves L^T y = b in place.
+void backward_subst(const double L[N][N], double* b) {
+  for (int i = N - 1; i >= 0; --i) {
+    double a = b[i];
+    for (int k = i + 1; k < N; ++k) a -= L[k][i] * b[k];
+    b[i] = a / L[i][i];
+  }
 }
 
 // Sets the rows / columns of held states to zero.
@@ -468,7 +517,7 @@ struct Runner {
 
 // The backward filter; stores its a-posteriori estimates and, when pred_packed is given, its
 // predictions (state and packed covariance) at every epoch.
-void run_backward(const Runner& R, SmootherResult& res, std::vector<StateVector>* pred_x, std::vector<double>* pred_P) {
+void run_backward(const Runner& R, SmootherResult& res, std::vector<StateVector>* pred_x, double* pred_P) {
   const std::size_t n = R.e.size();
   UpdateContext ctx{&R.p, &res.backward_stats, {}, R.l0};
   StateVector x = R.opt.initial_backward.size() == 1 ? R.opt.initial_backward[0]
@@ -487,7 +536,7 @@ void run_backward(const Runner& R, SmootherResult& res, std::vector<StateVector>
     }
     if (pred_x) {
       (*pred_x)[k] = x;
-      pack(P, pred_P->data() + k * kPacked);
+      pack(P, pred_P + k * kPacked);
     }
     update_epoch(ctx, R.e[k], x, P, R.ref(k), res.backward_used[k], res.backward_rejected[k]);
     hold(P, R.p);
@@ -626,9 +675,10 @@ SmootherResult smooth(std::span<const EpochObservations> e, const AbsoluteModelP
   if (opt.store_covariance) res.smoothed_covariance.resize(n);
 
   // 1. Backward filter, keeping its predictions for the two-filter combination.
+  // Not value-initialised: every element is written by the backward pass before it is read.
   std::vector<StateVector> bx(n);
-  std::vector<double> bP(n * kPacked);
-  run_backward(R, res, &bx, &bP);
+  std::unique_ptr<double[]> bP(new double[n * kPacked]);
+  run_backward(R, res, &bx, bP.get());
 
   // 2. Forward filter, combined on the fly with the backward prediction of each epoch.
   const bool rts = opt.kind == SmootherKind::Rts;
@@ -646,7 +696,7 @@ SmootherResult smooth(std::span<const EpochObservations> e, const AbsoluteModelP
   if (p.fix_gradient_offset) x(kGradientOffset) = p.gradient_offset_rad;
   StateMatrix P = prior(p.initial_sigma, p);
   Linearisation L;
-  StateMatrix Pb, A, Ps;
+  StateMatrix Pb, A, Ps = StateMatrix::Zero();
   for (std::size_t k = 0; k < n; ++k) {
     if (k > 0) {
       const double dt = (e[k].t - e[k - 1].t).seconds();
@@ -669,21 +719,47 @@ SmootherResult smooth(std::span<const EpochObservations> e, const AbsoluteModelP
       continue;
     }
     // Two-filter combination (5.41)-(5.42) with the backward prediction at k.
-    unpack(bP.data() + k * kPacked, Pb);
+    unpack(bP.get() + k * kPacked, Pb);
     A = P + Pb;
     unmask(A, p);
-    const Eigen::LLT<StateMatrix> llt(A);
+    double Lc[N][N];
+    if (!cholesky13(A, Lc)) {  // cannot happen for PD covariances; keep the forward estimate
+      res.smoothed.x.col(kk) = x;
+      res.smoothed.sigma.col(kk) = sigma_of(P);
+      if (opt.store_covariance) res.smoothed_covariance[k] = P;
+      continue;
+    }
     StateVector d = bx[k] - x;
     d(kAzimuth) = wrap_pi(d(kAzimuth));
     if (p.fix_odometer_scale) d(kOdometerScale) = 0.0;
     if (p.fix_gradient_offset) d(kGradientOffset) = 0.0;
-    res.smoothed.x.col(kk) = x + P * llt.solve(d);
-    // P_s = P_f - W^T W with W = L^-1 P_f.
-    StateMatrix W = llt.matrixL().solve(P);
-    res.smoothed.sigma.col(kk) = (P.diagonal() - W.colwise().squaredNorm().transpose()).cwiseMax(0.0).cwiseSqrt();
+    double y[N];
+    for (int i = 0; i < N; ++i) y[i] = d(i);
+    forward_subst(Lc, y);
+    backward_subst(Lc, y);  // y = A^-1 d
+    for (int i = 0; i < N; ++i) {
+      double a = x(i);
+      for (int j = 0; j < N; ++j) a += P(i, j) * y[j];
+      res.smoothed.x(i, kk) = a;
+    }
+    // P_s = P_f - W^T W with W = L^-1 P_f (column by column).
+    double W[N][N];  // W[col][row]
+    for (int c = 0; c < N; ++c) {
+      for (int i = 0; i < N; ++i) W[c][i] = P(i, c);
+      forward_subst(Lc, W[c]);
+    }
+    for (int c = 0; c < N; ++c) {
+      double sq = 0.0;
+      for (int i = 0; i < N; ++i) sq += W[c][i] * W[c][i];
+      res.smoothed.sigma(c, kk) = std::sqrt(std::max(P(c, c) - sq, 0.0));
+    }
     if (opt.store_covariance) {
-      Ps = P - W.transpose() * W;
-      symmetrise(Ps);
+      for (int a = 0; a < N; ++a)
+        for (int b = 0; b <= a; ++b) {
+          double dot = 0.0;
+          for (int i = 0; i < N; ++i) dot += W[a][i] * W[b][i];
+          Ps(a, b) = Ps(b, a) = P(a, b) - dot;
+        }
       res.smoothed_covariance[k] = Ps;
     }
   }
