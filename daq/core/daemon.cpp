@@ -307,7 +307,11 @@ json Daemon::cmd_start(const json& req) {
     run->rings.push_back(std::make_unique<log::RingSink>(id, cfg_.logging.ring_bytes, timing_.get(), id == 0));
     ptrs.push_back(run->rings.back().get());
   }
-  run->recorder = std::make_unique<log::Recorder>(*run->writer, ptrs);
+  // The writer thread sleeps 10 ms when the rings are empty: 100 wake-ups/s instead of the
+  // default 500 keep the idle cost low, and 10 ms of the busiest sensor is far below a ring.
+  log::RecorderOptions ro;
+  ro.idle_sleep = Duration::from_ms(10);
+  run->recorder = std::make_unique<log::Recorder>(*run->writer, ptrs, ro);
   const std::string w = start_inheriting_rt(cfg_.daemon.rt_priority, cfg_.daemon.cpu, [&] { run->recorder->start(); });
   if (!w.empty()) journal().log_limited("writer.rt", Priority::Warning, "writer thread: " + w);
 

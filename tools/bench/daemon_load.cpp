@@ -19,6 +19,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -287,12 +288,12 @@ int main(int argc, char** argv) {
   int step = 0;
   for (double mbps = 5; mbps <= o.max_rate_mbps; mbps *= 2, ++step) {
     const RateResult r = raw_rate(o, mbps, step);
-    std::printf("  %6.1f MB/s offered: sent %.1f MB, recorded %.1f MB, lost %llu records, %llu gaps, trolleyd CPU %.0f %% -> %s\n",
-                mbps, static_cast<double>(r.sent) / 1e6, static_cast<double>(r.recorded) / 1e6,
+    std::printf("  %6.1f MB/s offered (%.1f MB/s achieved by the sender): sent %.1f MB, recorded %.1f MB, lost %llu records, %llu gaps, trolleyd CPU %.0f %% -> %s\n",
+                mbps, static_cast<double>(r.sent) / r.seconds / 1e6, static_cast<double>(r.sent) / 1e6, static_cast<double>(r.recorded) / 1e6,
                 static_cast<unsigned long long>(r.lost), static_cast<unsigned long long>(r.gaps), r.cpu_pct,
                 r.zero_loss ? "zero loss" : "LOSS");
     if (!r.zero_loss) break;
-    best = static_cast<double>(r.sent) / r.seconds / 1e6;
+    best = std::max(best, static_cast<double>(r.sent) / r.seconds / 1e6);
   }
   const double plain = plain_write_rate(o.dir / "plain.bin", static_cast<uint64_t>(std::max(best, 20.0) * 1e6 * std::min(o.seconds, 20.0)));
   std::printf("  highest zero-loss rate: %.1f MB/s (target >= 20 MB/s); plain write()+fdatasync on the same disk: %.1f MB/s\n",

@@ -300,12 +300,21 @@ TEST(DaemonProcess, RunsOnWithClearWarningsWithoutRealtimePrivileges) {
   so.drop_rt_caps = true;
   Daemon d(f.cfg, f.sock, f.log, so);
   ASSERT_TRUE(d.wait_ready()) << d.log();
+#if defined(__SANITIZE_ADDRESS__)
+  // AddressSanitizer intercepts mlockall() and makes it a successful no-op.
+  const size_t expected_warnings = 1;
+#else
+  const size_t expected_warnings = 2;
+#endif
   json st;
-  ASSERT_TRUE(wait_for([&] { st = d.ctl({{"cmd", "status"}}); return st["warnings"].size() >= 2; }, 3)) << st.dump(1);
+  ASSERT_TRUE(wait_for([&] { st = d.ctl({{"cmd", "status"}}); return st["warnings"].size() >= expected_warnings; }, 3))
+      << st.dump(1);
   const std::string w = st["warnings"].dump();
-  EXPECT_NE(w.find("mlockall"), std::string::npos) << w;
   EXPECT_NE(w.find("SCHED_FIFO 20"), std::string::npos) << w;
-  EXPECT_NE(d.log().find("<4>mlockall"), std::string::npos) << d.log();
+  if (expected_warnings == 2) {
+    EXPECT_NE(w.find("mlockall"), std::string::npos) << w;
+    EXPECT_NE(d.log().find("<4>mlockall"), std::string::npos) << d.log();
+  }
   EXPECT_EQ(d.ctl({{"cmd", "start"}, {"name", "x"}})["ok"], true) << "runs on without the privileges";
   EXPECT_EQ(d.ctl({{"cmd", "stop"}})["ok"], true);
 }
