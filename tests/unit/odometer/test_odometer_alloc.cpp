@@ -4,9 +4,11 @@
 #include "tests/unit/io/alloc_counter.hpp"
 
 #include <gtest/gtest.h>
+#include <linux/counter.h>
 #include <linux/gpio.h>
 #include <unistd.h>
 
+#include <cstring>
 #include <thread>
 
 #include "drivers/odometer/odometer.hpp"
@@ -89,4 +91,37 @@ TEST(OdometerAlloc, SteadyStateGpioQuadratureDoesNotAllocate) {
   EXPECT_EQ(drv.status().errors, 0u);
   EXPECT_EQ(alloc::g_count.load(), 0u);
   for (int fd : wr) close(fd);
+}
+
+TEST(OdometerAlloc, SteadyStateCounterChardevDoesNotAllocate) {
+  alloc::g_count = 0;
+  int p[2];
+  ASSERT_EQ(pipe(p), 0);
+  odometer::OdometerConfig cfg;
+  cfg.backend = odometer::OdometerConfig::Backend::Counter;
+  cfg.rate_hz = 200;
+  CountingSink sink;
+  odometer::OdometerDriver drv(cfg, sink);
+  std::jthread th([&](std::stop_token st) {
+    alloc::count_this_thread();
+    drv.run_counter_fd(st, p[0]);
+  });
+  uint64_t value = 0;
+  for (int i = 0; sink.samples.load() <= 41 && i < 20000; ++i) {
+    counter_event e;
+    std::memset(&e, 0, sizeof e);
+    e.timestamp = static_cast<uint64_t>(host_now().ns());
+    e.value = value += 3;
+    e.watch.component.type = COUNTER_COMPONENT_COUNT;
+    e.watch.component.scope = COUNTER_SCOPE_COUNT;
+    e.watch.component.parent = static_cast<uint8_t>(i % 2);
+    ASSERT_EQ(write(p[1], &e, sizeof e), static_cast<ssize_t>(sizeof e));
+    std::this_thread::sleep_for(std::chrono::microseconds(500));
+  }
+  ASSERT_GT(sink.samples.load(), 41u);
+  th.request_stop();
+  th.join();
+  EXPECT_EQ(drv.status().errors, 0u);
+  EXPECT_EQ(alloc::g_count.load(), 0u);
+  close(p[1]);
 }
