@@ -202,5 +202,52 @@ TEST(SimDevicesModbus, SeparateCounterPortAndAdcDisappearRefusesConnections) {
   EXPECT_GE(counters_ok, 10);
 }
 
+TEST(SimDevicesModbus, SharedServerCounterDisappearClosesOnlyItsRequests) {
+  TempDir dir;
+  DeviceSet dev(options(dir));
+  std::string error;
+  ASSERT_TRUE(dev.open(error)) << error;
+  PythonClient py("modbus_poll.py", {std::to_string(dev.modbus_port()), "1.6"});
+  json j;
+  ASSERT_TRUE(py.next(j));
+  const HostTime origin = host_now() + Duration::from_ms(100);
+  Scripted s = script(origin, 1.4);
+  const HostTime gone = origin + Duration::from_ms(400), back = origin + Duration::from_ms(1000);
+  insert_fault(s.events, DeviceFault{gone, kDeviceOdometer, FaultKind::Disappear, 0});
+  insert_fault(s.events, DeviceFault{back, kDeviceOdometer, FaultKind::Return, 0});
+  PlayerThread player(s.events, dev);
+  const auto reads = py.rest();
+  EXPECT_EQ(py.wait(), 0);
+  const int64_t res = resolution_ns(player.join());
+
+  int adc_ok = 0, odo_before = 0, odo_closed = 0, odo_after = 0;
+  for (const auto& r : reads) {
+    SCOPED_TRACE(r.dump());
+    const int64_t t0 = r["t0_ns"].get<int64_t>(), t1 = r["t1_ns"].get<int64_t>();
+    if (r["fc"].get<int>() == 4) {
+      // The ADC shares the server and stays: its requests are answered throughout.
+      ASSERT_TRUE(r.contains("regs"));
+      EXPECT_TRUE(current_between(s.adc, std::vector<uint64_t>(8, 32768), t0, t1,
+                                  to_u64(r["regs"]), res));
+      ++adc_ok;
+    } else if (t1 < gone.ns()) {
+      EXPECT_TRUE(r.contains("counters"));
+      ++odo_before;
+    } else if (t0 > gone.ns() + res && t1 < back.ns()) {
+      // A request for the vanished module closes the connection: pymodbus reports an error.
+      EXPECT_TRUE(r.contains("error"));
+      ++odo_closed;
+    } else if (t0 > back.ns() + res) {
+      EXPECT_TRUE(r.contains("counters"));
+      ++odo_after;
+    }
+  }
+  // Minimums that hold on a loaded machine (about a third of the idle counts).
+  EXPECT_GE(adc_ok, 10);
+  EXPECT_GE(odo_before, 2);
+  EXPECT_GE(odo_closed, 2);
+  EXPECT_GE(odo_after, 2);
+}
+
 }  // namespace
 }  // namespace trolley::sim::devices::test
