@@ -262,7 +262,14 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
     ++pass_no;
     report(0.3 + 0.6 * static_cast<double>(pass_no - 1) / static_cast<double>(passes.size()), "filter");
     const double dir = pass.direction == models::RunDirection::Against ? -1.0 : 1.0;
-    const double ua = u_odo[static_cast<Eigen::Index>(pass.first)], ub = u_odo[static_cast<Eigen::Index>(pass.last)];
+    // The filter runs while the trolley moves: standing still before the start and after the
+    // end of a pass observes nothing about azimuth and curvature, and the model (5.44)-(5.57)
+    // of uniform motion is wrong there. 1 s of standstill is kept on each side.
+    size_t mv_first = pass.first, mv_last = pass.last;
+    while (mv_first < pass.last && std::abs(path.centre_m[static_cast<Eigen::Index>(mv_first)] - pass.start_m) < 0.02) ++mv_first;
+    while (mv_last > mv_first && std::abs(path.centre_m[static_cast<Eigen::Index>(mv_last)] - pass.end_m) < 0.02) --mv_last;
+    const double ua = std::max(u_odo[static_cast<Eigen::Index>(pass.first)], u_odo[static_cast<Eigen::Index>(mv_first)] - 1.0);
+    const double ub = std::min(u_odo[static_cast<Eigen::Index>(pass.last)], u_odo[static_cast<Eigen::Index>(mv_last)] + 1.0);
     PassAdc A;
     for (Eigen::Index i = 0; i < na; ++i)
       if (u_adc_all[i] >= ua && u_adc_all[i] <= ub) A.idx.push_back(static_cast<size_t>(i));
