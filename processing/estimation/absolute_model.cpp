@@ -380,10 +380,11 @@ void predict_backward(StateVector& x, StateMatrix& P, double dt, const AbsoluteM
     linearise(target, dt, p, L);
     StateVector y = target - (L.fx - target);
     // One Newton step suffices: the first-order start is off by O(dt^2) in the rates, the step
-    // leaves O(dt^4) (the unit tests check the two-filter smoother against RTS).
+    // leaves O(dt^4). The Jacobians for the covariance are those at the start point y0, which
+    // differ from the ones at the solution by O(dt^2) relative (the unit tests check the
+    // two-filter smoother against RTS).
     linearise(y, dt, p, L);
     y -= apply(inverse_of(L.M), L.fx - target);
-    linearise(y, dt, p, L);
     x = y;
   }
   add_process_noise(P, L.G);
