@@ -46,6 +46,13 @@ trap cleanup EXIT
 # snapshotted into the run like a real one, so the run processes without any other file.
 "$SIM" calibration "$SCENARIO" -o "$OUT/calibration.toml"
 
+say "trolley-sim devices $SCENARIO"
+# Devices come up at once; the scenario starts playing 8 s later, when trolleyd is recording.
+"$SIM" devices "$SCENARIO" --lead-ms 8000 2>"$OUT/trolley-sim.log" &
+SIMPID=$!
+pids+=($SIMPID)
+for _ in $(seq 100); do [ -e /tmp/trolley-sim/gps ] && break; sleep 0.1; done
+
 say "trolleyd (config/sim.toml, data $DATA)"
 "$DAEMON" --check-config config/sim.toml
 "$DAEMON" --config config/sim.toml --data-dir "$DATA" --socket "$SOCK" --calibration "$OUT/calibration.toml" \
@@ -57,11 +64,6 @@ for _ in $(seq 100); do "$CTL" --socket "$SOCK" status >/dev/null 2>&1 && break;
 NAME=demo-$(date -u +%Y%m%dT%H%M%SZ)
 say "recording $NAME"
 "$CTL" --socket "$SOCK" start --name "$NAME"
-
-say "trolley-sim devices $SCENARIO"
-"$SIM" devices "$SCENARIO" 2>"$OUT/trolley-sim.log" &
-SIMPID=$!
-pids+=($SIMPID)
 sleep 8
 "$CTL" --socket "$SOCK" status
 "$CTL" --socket "$SOCK" mark "demo: first status check"
@@ -81,7 +83,7 @@ say "trolley-log info $DATA/$NAME"
 if [ -n "$PROC" ]; then
   say "trolley-process"
   mkdir -p "$OUT/products/$NAME"
-  "$PROC" run "$DATA/$NAME" -o "$OUT/products/$NAME"
+  "$PROC" run "$DATA/$NAME" -o "$OUT/products/$NAME" || echo "trolley-process failed (exit $?)"
   echo "outputs:"
   find "$OUT/products/$NAME" -type f | sort | sed 's/^/  /'
 else
