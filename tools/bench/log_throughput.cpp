@@ -9,6 +9,7 @@
 //      (page cache only) is printed for context.
 //
 // usage: log_throughput [--dir DIR] [--mib N] [--rounds R]   (defaults: $TMPDIR or /tmp, 256, 2)
+// BENCH_SEG_MIB=N in the environment overrides the writer's segment size (default 64 MiB).
 #include <fcntl.h>
 #include <sys/resource.h>
 #include <unistd.h>
