@@ -27,11 +27,16 @@ bool write_truth_csv(const Scenario& sc, uint64_t seed, std::ostream& out, std::
     const GpsTime tg = sc.start_gps + Duration::from_seconds(t);
     const HostTime th = host_clock(sc.host_clock, kLogHostOrigin, t);
     const TrackPoint& a = tr.axis;
+    // Twist as trolley-process defines it (processing guide): over a base of kTwistBase_m
+    // centred on the trolley, (cant(s + b/2) - cant(s - b/2)) / b, mm/m.
+    const double twist_mm_per_m =
+        (w.track().attitude_at(tr.chainage_m + 0.5 * kTwistBase_m).cant_mm -
+         w.track().attitude_at(tr.chainage_m - 0.5 * kTwistBase_m).cant_mm) / kTwistBase_m;
     std::snprintf(b, sizeof b,
                   "%.4f,%.6f,%.6f,%.6f,%.6f,%.9f,%.9f,%.4f,%.5f,%.4f,%.5f,%.5f,%.4f,%.4f,%.6f,"
                   "%.9f,%.9f,%.9f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.5f,%.4f\n",
                   static_cast<double>(tg.ns()) * 1e-9, tr.chainage_m, a.E_m, a.N_m, a.H_m,
-                  a.azimuth_rad, a.curvature_per_m, a.cant_mm, a.twist_mm_per_m, a.gauge_mm,
+                  a.azimuth_rad, a.curvature_per_m, a.cant_mm, twist_mm_per_m, a.gauge_mm,
                   1e3 * a.gradient, tr.speed_m_s, a.slew_mm, a.lift_mm,
                   static_cast<double>(th.ns()) * 1e-9, tr.roll_rad, tr.pitch_rad, tr.yaw_rad,
                   tr.trolley_m[0], tr.trolley_m[1], tr.trolley_m[2], tr.antenna_m[0],

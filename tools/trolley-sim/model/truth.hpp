@@ -8,7 +8,9 @@
 //   chainage_m       chainage of the trolley (design stationing)
 //   E_m,N_m,H_m      real track axis (design + slew + lift) at the trolley
 //   azimuth_rad      of the real axis; curvature_per_m of the design (right +)
-//   cant_mm          real cant on the cant base (left rail higher +); twist_mm_per_m = d cant/ds
+//   cant_mm          real cant on the cant base (left rail higher +)
+//   twist_mm_per_m   (cant(s + b/2) - cant(s - b/2)) / b over b = kTwistBase_m, as trolley-process
+//                    writes it (docs/processing-guide.md)
 //   gauge_mm         real gauge; gradient_mrad = 1000 dH/ds of the real axis
 //   speed_m_s        d chainage/dt (signed: negative when pushed backwards)
 //   slew_mm,lift_mm  real minus design (slew + to the right, lift + up)
@@ -26,6 +28,9 @@
 #include "tools/trolley-sim/model/scenario.hpp"
 
 namespace trolley::sim {
+
+/// Base of the twist column, m: trolley-process's default products.twist_base_m.
+inline constexpr double kTwistBase_m = 3.0;
 
 /// The header line (without newline).
 std::string truth_csv_header();
