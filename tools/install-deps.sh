@@ -21,6 +21,11 @@ for p in "${PACKAGES[@]}"; do
     missing+=("$p")
   fi
 done
+# npm: the nodejs of these machines (NodeSource) ships npm itself and conflicts with Debian's
+# npm package; Debian's own nodejs does not, so take Debian's npm only where the command is absent.
+if ! command -v npm >/dev/null 2>&1 && ! dpkg-query -W -f='${Status}' npm 2>/dev/null | grep -q "install ok installed"; then
+  missing+=(npm)
+fi
 if [ ${#missing[@]} -eq 0 ]; then
   exit 0
 fi

@@ -82,9 +82,10 @@ constexpr const char* kAppScript = R"JS(
       series.push({ label: "pass " + p.pass_id, stroke: colours[i % colours.length],
                     paths: uPlot.paths.linear(), points: { show: false } });
       data.push([p.E_m, p.N_m]);
-      points += p.E_m.length;
+      p.E_m.forEach(function (x) { if (x !== null) points++; });
     });
     var el = document.getElementById("chart-plan");
+    if (!points) return;
     new uPlot({ title: "Plan (E, N of the track axis)", mode: 2, width: width(), height: 420,
                 scales: { x: { time: false }, y: {} },
                 axes: [{ label: "E [m]", space: 110 }, { label: "N [m]", size: 90 }],
@@ -93,7 +94,7 @@ constexpr const char* kAppScript = R"JS(
   })();
 
   D.charts.forEach(function (c) {
-    var tables = [], series = [{ label: "chainage [m]" }], bands = [];
+    var tables = [], series = [{ label: "chainage [m]" }], bands = [], n = 0;
     D.passes.forEach(function (p, i) {
       var v = p[c.column], s = p["sigma_" + c.column];
       if (!v) return;
@@ -106,9 +107,10 @@ constexpr const char* kAppScript = R"JS(
       series.push({ label: "+1σ", stroke: col + "55", width: 0.5 });
       series.push({ label: "−1σ", stroke: col + "55", width: 0.5 });
       bands.push({ series: [base + 1, base + 2], fill: col + "22" });
-      points += v.length;
+      v.forEach(function (x) { if (x !== null) n++; });
     });
-    if (!tables.length) return;
+    if (!n) return;  // a chart without a single value is not drawn, and not counted
+    points += n;
     var data = uPlot.join(tables);
     var el = document.getElementById("chart-" + c.id);
     new uPlot({ title: c.title + " [" + c.unit + "]", width: width(), height: 260,

@@ -124,10 +124,32 @@ TEST(Report, RendersInHeadlessChromiumWithoutScriptErrors) {
   const std::string body = m.str();
   EXPECT_NE(body.find("data-status=\"ok\""), std::string::npos) << body;
   EXPECT_NE(body.find("data-charts=\"6\""), std::string::npos) << body;
+  // Every chart drew values: 400 plan points + 5 charts x 400 values (no NaN in the input).
+  EXPECT_NE(body.find("data-points=\"2400\""), std::string::npos) << body;
   // uPlot draws into canvases; every chart must have produced one.
   size_t canvases = 0;
   for (size_t pos = 0; (pos = dom.find("<canvas", pos)) != std::string::npos; ++pos) ++canvases;
   EXPECT_EQ(canvases, 6u);
+  // A table whose columns hold no value draws no chart, and the page says so.
+  Table hollow;
+  hollow.add("chainage_m", {0.0, 0.25});
+  hollow.add("E_m", {std::nan(""), std::nan("")});
+  hollow.add("N_m", {std::nan(""), std::nan("")});
+  hollow.add("cant_mm", {std::nan(""), std::nan("")});
+  ReportInput hi{"hollow", &hollow, {}};
+  ASSERT_TRUE(write_report((dir / "hollow.html").string(), hi, assets, err)) << err;
+  {
+    const std::string c2 = "/usr/bin/chromium --headless --no-sandbox --disable-gpu --disable-quic --no-first-run "
+                           "--disable-background-networking --disable-component-update --disable-sync "
+                           "--user-data-dir=" + (dir / "profile2").string() +
+                           " --virtual-time-budget=5000 --dump-dom file://" + (dir / "hollow.html").string() + " 2>/dev/null";
+    FILE* q = popen(c2.c_str(), "r");
+    ASSERT_NE(q, nullptr);
+    std::string d2;
+    while ((n = fread(buf, 1, sizeof buf, q)) > 0) d2.append(buf, n);
+    pclose(q);
+    EXPECT_NE(d2.find("data-charts=\"0\""), std::string::npos) << d2.substr(0, 300);
+  }
   // Missing assets are a clear error, not a page without charts.
   EXPECT_FALSE(write_report((dir / "x.html").string(), in, (dir / "nowhere").string(), err));
   EXPECT_NE(err.find("uPlot assets not found"), std::string::npos);
