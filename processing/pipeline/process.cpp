@@ -199,9 +199,16 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
                                                                    cal.wheel_radius_left_m, cal.wheel_radius_right_m});
   const auto passes = models::split_passes(path.centre_m, cfg.passes);
   if (passes.empty()) return error = "the trolley never moved more than passes.min_pass_m: no pass to process", false;
-  // Derivatives of the odometer path in time (local cubic over +-0.5 s: the operator's ~1 Hz step
-  // oscillation is kept, sensor noise of single counts is not).
-  const double odo_half_window_s = 0.5;
+  // Derivatives of the odometer path in time by local cubics. The window must pass the operator's
+  // pushing rhythm (about 1 Hz, +-0.05 m/s: +-0.3 m/s^2, i.e. +-30 mrad on the long inclinometer
+  // through (4.31)): a cubic over +-0.1 s keeps > 98 % of a 1 Hz acceleration, whereas one over a
+  // full period (+-0.5 s) keeps about a third, leaving ~14 mrad RMS in the gradient readings that
+  // the gate then clips one-sidedly (a biased alpha0 in each filter direction). The counts'
+  // resolution (2 pi r / counts_per_rev = 0.05 mm) adds < 0.01 m/s^2 at that width. At least 5
+  // samples (cubic + 1 redundant) are kept in the window at any odometer rate.
+  const double odo_step_s = median_step(u_odo);
+  const double odo_half_window_s =
+      std::max(0.1, 2.2 * (std::isfinite(odo_step_s) ? odo_step_s : 0.05));
   const VectorXd odo_speed = filters::local_poly_filter(u_odo, path.centre_m, odo_half_window_s, 3, filters::Derivative::First);
   const VectorXd odo_accel = filters::local_poly_filter(u_odo, path.centre_m, odo_half_window_s, 3, filters::Derivative::Second);
 
