@@ -1,0 +1,168 @@
+// End to end through the real executables: trolley-sim log writes a run, trolley-process
+// processes it. Accuracy figures are the benchmark's (tools/bench/accuracy); this test checks the
+// contract: files, columns, passes, sanity of the values against the simulator's truth, and the
+// error paths with their exit codes.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+#include "processing/products/table.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string build_dir() {
+  const char* b = std::getenv("TROLLEY_BUILD_DIR");
+  return b ? b : "build";
+}
+std::string sim() { return build_dir() + "/tools/trolley-sim/trolley-sim"; }
+std::string proc() { return build_dir() + "/processing/trolley-process/trolley-process"; }
+
+struct Result {
+  int code;
+  std::string out;
+};
+Result sh(const std::string& cmd) {
+  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
+  std::string out;
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
+  const int st = pclose(p);
+  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+}
+
+fs::path tmp(const std::string& name) {
+  auto p = fs::temp_directory_path() / ("trolley-process-e2e-" + std::to_string(::getpid())) / name;
+  fs::remove_all(p);
+  fs::create_directories(p.parent_path());
+  return p;
+}
+
+// One processed short run shared by the tests below (simulating takes a second).
+struct Fixture {
+  fs::path run, out, truth;
+  Result res;
+  Fixture() {
+    run = tmp("short-run");
+    out = tmp("short-out");
+    truth = tmp("short-truth.csv");
+    const std::string sc = "config/scenarios/short-gps.toml";
+    EXPECT_EQ(sh(sim() + " log " + sc + " -o " + run.string()).code, 0);
+    EXPECT_EQ(sh(sim() + " truth " + sc + " -o " + truth.string()).code, 0);
+    res = sh(proc() + " run " + run.string() + " -o " + out.string() + " --quiet");
+  }
+};
+Fixture& fixture() {
+  static Fixture f;
+  return f;
+}
+
+}  // namespace
+
+TEST(ProcessE2E, WritesAllProductsWithTheDocumentedColumns) {
+  auto& f = fixture();
+  ASSERT_EQ(f.res.code, 0) << f.res.out;
+  for (const char* file : {"epochs.csv", "track.csv", "summary.json", "report.html"})
+    EXPECT_TRUE(fs::exists(f.out / file)) << file;
+  std::string err;
+  auto e = trolley::products::read_csv((f.out / "epochs.csv").string(), err);
+  ASSERT_TRUE(e) << err;
+  for (const char* c : {"t_gps_s", "chainage_m", "E_m", "N_m", "H_m", "azimuth_rad", "curvature_per_m", "cant_mm",
+                        "twist_mm_per_m", "gauge_mm", "gradient_mrad", "speed_m_s", "odometer_scale",
+                        "gradient_offset_mrad", "sigma_E_m", "sigma_cant_mm", "sigma_gauge_mm", "sigma_twist_mm_per_m",
+                        "pass", "bridged"})
+    EXPECT_TRUE(e->has(c)) << c;
+  // 3 minutes at 50 Hz ADC + 1 Hz GPS: thousands of epochs.
+  EXPECT_GT(e->rows(), 5000u);
+  auto t = trolley::products::read_csv((f.out / "track.csv").string(), err);
+  ASSERT_TRUE(t) << err;
+  ASSERT_GT(t->rows(), 100u);
+  const auto& l = t->col("chainage_m");
+  for (size_t i = 1; i < l.size(); ++i) {
+    if (t->col("pass")[i] == t->col("pass")[i - 1]) {
+      EXPECT_NEAR(std::abs(l[i] - l[i - 1]), 0.25, 1e-6);
+    }
+  }
+  std::ifstream sj(f.out / "summary.json");
+  const auto s = nlohmann::json::parse(sj);
+  EXPECT_EQ(s["passes"].size(), 1u);
+  EXPECT_EQ(s["timing"]["method"], "pps-offline-two-sided");
+  EXPECT_GT(s["gps_epochs_used"].get<int>(), 150);
+}
+
+TEST(ProcessE2E, GaugeAndHeightAreNearTruth) {
+  // Loose sanity bounds, far above the benchmark targets (0.3 mm gauge, 8 mm height) and far
+  // below what a broken chain produces (a sign or unit error gives metres).
+  auto& f = fixture();
+  ASSERT_EQ(f.res.code, 0) << f.res.out;
+  std::string err;
+  auto e = trolley::products::read_csv((f.out / "epochs.csv").string(), err);
+  auto T = trolley::products::read_csv(f.truth.string(), err);
+  ASSERT_TRUE(e && T) << err;
+  const auto& tt = T->col("t_gps_s");
+  double sg = 0, sh2 = 0;
+  size_t n = 0;
+  for (size_t k = 0; k < e->rows(); k += 10) {
+    const double t = e->col("t_gps_s")[k];
+    auto it = std::lower_bound(tt.begin(), tt.end(), t);
+    if (it == tt.end() || it == tt.begin()) continue;
+    const size_t i = static_cast<size_t>(it - tt.begin());
+    sg += std::pow(e->col("gauge_mm")[k] - T->col("gauge_mm")[i], 2);
+    sh2 += std::pow(1e3 * (e->col("H_m")[k] - T->col("H_m")[i]), 2);
+    ++n;
+  }
+  ASSERT_GT(n, 100u);
+  EXPECT_LT(std::sqrt(sg / static_cast<double>(n)), 1.0) << "gauge RMS mm";
+  EXPECT_LT(std::sqrt(sh2 / static_cast<double>(n)), 30.0) << "height RMS mm";
+}
+
+TEST(ProcessE2E, ForwardAndBackwardPassesAreSplitAndComparable) {
+  const auto run = tmp("fb-run"), out = tmp("fb-out");
+  ASSERT_EQ(sh(sim() + " log config/scenarios/fwd-bwd-gps.toml -o " + run.string()).code, 0);
+  const auto r = sh(proc() + " run " + run.string() + " -o " + out.string() + " --quiet");
+  ASSERT_EQ(r.code, 0) << r.out;
+  std::ifstream sj(out / "summary.json");
+  const auto s = nlohmann::json::parse(sj);
+  ASSERT_EQ(s["passes"].size(), 2u) << s["passes"].dump();
+  EXPECT_EQ(s["passes"][0]["direction"], "along");
+  EXPECT_EQ(s["passes"][1]["direction"], "against");
+}
+
+TEST(ProcessE2E, ErrorsHaveClearMessagesAndExitCodes) {
+  auto& f = fixture();
+  ASSERT_EQ(f.res.code, 0) << f.res.out;
+  EXPECT_EQ(sh(proc() + " --help").code, 0);
+  EXPECT_EQ(sh(proc()).code, 2);
+  EXPECT_EQ(sh(proc() + " run " + f.run.string()).code, 2);  // no -o
+  auto r = sh(proc() + " run /nonexistent/run -o " + tmp("x").string());
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.out.find("not a run directory"), std::string::npos) << r.out;
+  const auto empty = tmp("empty-run");
+  fs::create_directories(empty);
+  r = sh(proc() + " run " + empty.string() + " -o " + tmp("y").string() + " --quiet");
+  EXPECT_EQ(r.code, 1) << r.out;
+  // Unknown configuration key: file:line: key.
+  const auto cfg = tmp("bad.toml");
+  std::ofstream(cfg) << "[filter]\nsigma_odometer_m = 0.01\nsigma_odomter_m = 0.02\n";
+  r = sh(proc() + " run " + f.run.string() + " -o " + tmp("z").string() + " --config " + cfg.string());
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.out.find(cfg.string() + ":3: filter.sigma_odomter_m: unknown key"), std::string::npos) << r.out;
+  // A calibration naming a channel the run does not have.
+  const auto cal = tmp("cal.toml");
+  std::ofstream(cal) << "[pt100.ambient]\nchannel = 9\n";
+  r = sh(proc() + " run " + f.run.string() + " -o " + tmp("w").string() + " --quiet --calibration " + cal.string());
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.out.find("missing channel: calibration pt100.ambient.channel = 9"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(tmp("w") / "epochs.csv"));
+}
