@@ -28,7 +28,9 @@ TEST(DaqProxySink, AttachDetachUnderConcurrentPushesAccountsForEveryRecord) {
     uint64_t drained = 0;
     int64_t last_seq = -1;
     ring.ring().drain([&](const log::RecordHeader& h, std::span<const std::byte>) {
-      if (drained == 0) EXPECT_EQ(h.sequence, 0u);  // each run's ring starts at sequence 0
+      if (drained == 0) {
+        EXPECT_EQ(h.sequence, 0u);  // each run's ring starts at sequence 0
+      }
       EXPECT_GT(static_cast<int64_t>(h.sequence), last_seq);
       last_seq = static_cast<int64_t>(h.sequence);
       ++drained;
