@@ -501,16 +501,21 @@ void Daemon::periodic(HostTime now) {
     s->prev_records = ds.records;
     s->prev_t = now;
   }
-  if (run_) {
-    const auto rc = run_->recorder->counters();
-    if (rc.discarded_records > 0) {
-      stop_locked("writer failed");  // stop_locked replaces the reason by the writer's error
-    } else if (auto ds = disk_space(run_->dir); ds && ds->free_bytes < cfg_.logging.min_free_bytes) {
-      stop_locked("disk guard: " + std::to_string(static_cast<long>(mib(ds->free_bytes))) + " MiB free, minimum " +
-                  std::to_string(static_cast<long>(mib(cfg_.logging.min_free_bytes))) + " MiB");
-    }
-  }
   notifier_.status(status_line());
+}
+
+void Daemon::guard() {
+  // Every main-loop tick (100 ms): statvfs costs microseconds, and at the highest rate the log
+  // takes (tens of MB/s) 100 ms is far less than any sensible min_free_disk_mib.
+  std::lock_guard lock(mu_);
+  if (!run_) return;
+  const auto rc = run_->recorder->counters();
+  if (rc.discarded_records > 0) {
+    stop_locked("writer failed");  // stop_locked replaces the reason by the writer's error
+  } else if (auto ds = disk_space(run_->dir); ds && ds->free_bytes < cfg_.logging.min_free_bytes) {
+    stop_locked("disk guard: " + std::to_string(static_cast<long>(mib(ds->free_bytes))) + " MiB free, minimum " +
+                std::to_string(static_cast<long>(mib(cfg_.logging.min_free_bytes))) + " MiB");
+  }
 }
 
 int Daemon::run() {
@@ -534,6 +539,7 @@ int Daemon::run() {
     if (sig == SIGHUP) journal().log(Priority::Info, "SIGHUP ignored (restart to reload the configuration)");
     const HostTime now = host_now();
     notifier_.watchdog(now);
+    guard();
     if (now >= next_status) {
       periodic(now);
       next_status = now + cfg_.daemon.status_interval;

@@ -68,6 +68,8 @@ class Daemon {
   /// Ends the active run (mu_ held). Returns the reply fields.
   nlohmann::json stop_locked(const std::string& reason);
   void periodic(HostTime now);
+  /// Disk guard and writer-failure check (every main-loop tick).
+  void guard();
   std::string status_line();
   void tap(const std::string& sensor, bool time_source, log::RecordType type, HostTime t,
            std::span<const std::byte> payload);

@@ -291,6 +291,44 @@ TEST(DaemonProcess, DiskGuardRefusesToStartBelowMinimumFreeSpace) {
   EXPECT_FALSE(fs::exists(f.data / "g"));
 }
 
+TEST(DaemonProcess, DiskGuardStopsRecordingOnASmallFilesystem) {
+  // An 8 MiB tmpfs as data directory, guard at 4 MiB free: markers fill it while recording.
+  Fixture f;
+  fs::create_directories(f.data);
+  if (run_cmd("mount -t tmpfs -o size=8m tmpfs " + f.data.string() + " 2>/dev/null").first != 0) {
+    GTEST_SKIP() << "cannot mount a tmpfs here (needs CAP_SYS_ADMIN)";
+  }
+  struct Unmount {
+    fs::path p;
+    ~Unmount() { run_cmd("umount -l " + p.string() + " 2>/dev/null"); }
+  } unmount{f.data};
+  std::string text = read_text(f.cfg);
+  text.replace(text.find("min_free_disk_mib = 1"), 21, "min_free_disk_mib = 4");
+  write_text(f.cfg, text);
+  Daemon d(f.cfg, f.sock, f.log);
+  ASSERT_TRUE(d.wait_ready()) << d.log();
+  ASSERT_EQ(d.ctl({{"cmd", "start"}, {"name", "guard"}})["ok"], true);
+  const std::string mark(1024, 'g');
+  bool stopped = false;
+  // About 1 MB/s (30 times a trolley's nominal data rate): the guard, checked every 100 ms, must
+  // stop the recording while 4 MiB are still free.
+  for (int i = 0; i < 20000 && !stopped; ++i) {
+    stopped = d.ctl({{"cmd", "mark"}, {"text", mark}})["ok"] != true;
+    std::this_thread::sleep_for(std::chrono::microseconds(1000));
+  }
+  ASSERT_TRUE(stopped) << "recording never stopped";
+  ASSERT_TRUE(wait_for([&] { return d.ctl({{"cmd", "status"}})["state"] == "idle"; }, 5));
+  const std::string reason = d.ctl({{"cmd", "status"}})["last_stop_reason"].get<std::string>();
+  EXPECT_NE(reason.find("disk guard"), std::string::npos) << reason;
+  RunContent c = read_run(f.data / "guard");
+  EXPECT_TRUE(c.stats.clean());
+  EXPECT_FALSE(c.manifest.interrupted) << "the guard closes the run cleanly before the disk is full";
+  EXPECT_NE(c.manifest.stop_reason.find("disk guard"), std::string::npos) << c.manifest.stop_reason;
+  EXPECT_GT(c.by_type[RecordType::Marker], 3000u);
+  d.signal(SIGTERM);
+  d.wait_exit();
+}
+
 TEST(DaemonProcess, RunsOnWithClearWarningsWithoutRealtimePrivileges) {
   Fixture f("[timing]\nrt_priority = 20\ncpu = 0\n");
   std::string text = read_text(f.cfg);
