@@ -17,11 +17,13 @@ ConfigResult parse_config(std::string_view text, std::string_view source_name) {
   r.key("blunders.mad_floor", number(c.mad.mad_floor, 0.0, 1.0));
   r.key("prefilter.half_width", integer(c.prefilter_half_width, 1, 200));
   r.key("prefilter.order", integer(c.prefilter_order, 0, 7));
+  r.key("prefilter.rate_half_window_s", number(c.rate_half_window_s, 0.0, 10.0));
   r.key("sync.max_gap_s", number(c.sync_max_gap_s, 0.001, 60.0));
   r.key("passes.clip_m", number(c.clip_m, 0.0, 100.0));
   r.key("passes.min_pass_m", number(c.passes.min_pass_m, 0.01, 1000.0));
   r.key("models.correct_centripetal", boolean(c.correct_centripetal));
   r.key("models.correct_translatory", boolean(c.correct_translatory));
+  r.key("models.curvature_half_window_m", number(c.curvature_half_window_m, 0.0, 1000.0));
   std::string rail = "left";
   r.key("products.reference_rail", choice(rail, {"left", "right"}));
   r.key("products.resample_step_m", number(c.resample_step_m, 0.01, 100.0));

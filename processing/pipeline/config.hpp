@@ -16,10 +16,18 @@ struct ProcessingConfig {
   filters::MadParams mad;                  ///< [blunders] (5.2)-(5.4)
   int prefilter_half_width = 2;            ///< [prefilter] m of (5.5)-(5.16)
   int prefilter_order = 3;                 ///< [prefilter] p
+  /// [prefilter] rate_half_window_s: half window (s) of the cubic derivative filter that gives the
+  /// inclination rates for the response-time correction (4.36); never shorter than half_width
+  /// samples. 0.2 s passes the ~1 Hz pushing rhythm (the gain of a cubic's slope over +-0.2 s is
+  /// > 0.99 at 1 Hz) and averages the rate's noise over 21 samples at 50 Hz.
+  double rate_half_window_s = 0.2;
   double sync_max_gap_s = 1.0;             ///< [sync] epochs farther from a sample get no value
   double clip_m = 0.5;                     ///< [passes] border clipping (5.3.2)
   models::PassParams passes;               ///< [passes] min_pass_m
   bool correct_centripetal = true;         ///< [models] remove v^2 kappa / g from the cant reading
+  /// [models] curvature_half_window_m: the smoothed curvature used for the centripetal term is a
+  /// local quadratic over +-this chainage (0 = epoch by epoch); see process.cpp.
+  double curvature_half_window_m = 20.0;
   bool correct_translatory = true;         ///< [models] (4.31) on the gradient
   models::ReferenceRail reference_rail = models::ReferenceRail::Left;  ///< [products]
   models::GpsWeighting gps_weights;        ///< [gps] Table 6-2

@@ -298,7 +298,12 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
     A.valid_gauge = take_mask(ok_gauge);
     const double dt = median_step(A.u);
     const filters::PolyFirSpec val{cfg.prefilter_half_width, cfg.prefilter_order, filters::Derivative::Value};
-    const filters::PolyFirSpec d1{cfg.prefilter_half_width, cfg.prefilter_order, filters::Derivative::First};
+    // The rate for (4.36) over +-rate_half_window_s (at least the value filter's window): T_R
+    // multiplies the derivative's noise (the 5-point cubic's 0.95 / dt gain (5.15) makes 14 x the
+    // sample noise at 50 Hz with T_R = 0.3 s), while the signal to be undelayed lives below a few Hz.
+    const double rate_w = cfg.rate_half_window_s;
+    const int rate_m = std::max(cfg.prefilter_half_width, static_cast<int>(std::lround(rate_w / dt)));
+    const filters::PolyFirSpec d1{rate_m, cfg.prefilter_order, filters::Derivative::First};
     const VectorXd beta_p = take(beta_raw), alpha_p = take(alpha_raw);
     // (5.5)-(5.16) low pass with derivative, then (4.36) response time.
     const VectorXd beta_f = filters::poly_fir_apply(beta_p, dt, val, filters::EdgeMode::Shift, A.valid_beta);
@@ -421,6 +426,24 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
         const auto& sl = slots[s];
         if (sl.is_gps) tau_gps[sl.k] = res.smoothed.x(estimation::kAzimuth, static_cast<Eigen::Index>(s));
         else kappa_adc[sl.k] = dir * res.smoothed.x(estimation::kCurvature, static_cast<Eigen::Index>(s));
+      }
+      // The centripetal term v^2 kappa / g (1.15 mm of cant at 1.5 m/s on R = 300 m) takes the
+      // curvature from the smoothed plan. From 1 Hz RTK alone that curvature is wrong by 2e-4 to
+      // 9e-4 /m over stretches of 10 s (the GPS errors' Gauss-Markov part, wrong fixes), which
+      // reaches the cant almost in full (0.34 mm per 1e-3 /m at 1.5 m/s) and, on a cant ramp laid
+      // over a clothoid, shows up as an apparent lag. A local quadratic over
+      // +-curvature_half_window_m of chainage averages it; the designed curvature (piecewise
+      // linear in chainage) passes, rounded at element junctions by about 0.12 x (rate change)
+      // x half window: 1.3e-4 /m (0.05 mm of cant) for a 60 m clothoid to R = 300 m at 20 m.
+      const double kw = cfg.curvature_half_window_m;
+      if (kw > 0) {
+        VectorXd ch(n);
+        for (size_t s = 0; s < slots.size(); ++s)
+          if (!slots[s].is_gps) ch[slots[s].k] = res.smoothed.x(estimation::kChainage, static_cast<Eigen::Index>(s));
+        for (Eigen::Index i = 1; i < n; ++i) ch[i] = std::max(ch[i], ch[i - 1]);  // non-decreasing abscissa
+        const VectorXd ks = filters::local_poly_filter(ch, kappa_adc, kw, 2, filters::Derivative::Value);
+        for (Eigen::Index i = 0; i < n; ++i)
+          if (std::isfinite(ks[i])) kappa_adc[i] = ks[i];
       }
     }
 

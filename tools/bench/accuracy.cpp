@@ -1,4 +1,4 @@
-// accuracy: for each scenario, `trolley-sim log` + `trolley-sim truth`, `trolley-process run
+// accuracy [--seed N] [scenario.toml ...]: for each scenario, `trolley-sim log` + `trolley-sim truth`, `trolley-process run
 // --raw`, then RMS errors against truth of the raw measurement, the forward filter and the
 // smoother for across-track position, height, cant, gauge, twist and gradient, and the lag of
 // the smoothed cant (peak of the cross-correlation with truth).
@@ -119,7 +119,18 @@ Errors compare(const Table& E, const Table& T, const std::vector<double>& twist_
 
 int main(int argc, char** argv) {
   std::vector<std::string> scenarios;
-  for (int i = 1; i < argc; ++i) scenarios.emplace_back(argv[i]);
+  std::string seed_arg;  // --seed N: passed to trolley-sim log and truth (default: the simulator's)
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--seed" && i + 1 < argc) {
+      seed_arg = std::string(" --seed ") + argv[++i];
+    } else if (a == "--help" || a == "-h") {
+      std::printf("usage: accuracy [--seed N] [scenario.toml ...]\n");
+      return 0;
+    } else {
+      scenarios.push_back(a);
+    }
+  }
   if (scenarios.empty())
     scenarios = {std::string(TROLLEY_SOURCE_DIR) + "/config/scenarios/short-gps.toml",
                  std::string(TROLLEY_SOURCE_DIR) + "/config/scenarios/fwd-bwd-gps.toml"};
@@ -131,8 +142,8 @@ int main(int argc, char** argv) {
   for (const auto& sc : scenarios) {
     const std::string name = fs::path(sc).stem().string();
     const fs::path rd = work / (name + "-run"), od = work / (name + "-out"), tf = work / (name + "-truth.csv");
-    if (!run(std::string(TROLLEY_SIM_BIN) + " log " + sc + " -o " + rd.string() + " >/dev/null") ||
-        !run(std::string(TROLLEY_SIM_BIN) + " truth " + sc + " -o " + tf.string() + " >/dev/null") ||
+    if (!run(std::string(TROLLEY_SIM_BIN) + " log " + sc + " -o " + rd.string() + seed_arg + " >/dev/null") ||
+        !run(std::string(TROLLEY_SIM_BIN) + " truth " + sc + " -o " + tf.string() + seed_arg + " >/dev/null") ||
         !run(std::string(TROLLEY_PROCESS_BIN) + " run " + rd.string() + " -o " + od.string() + " --raw --quiet >/dev/null")) {
       std::printf("%s: FAILED to simulate or process\n", name.c_str());
       status = 1;
@@ -228,7 +239,7 @@ int main(int argc, char** argv) {
       std::printf("  %-12s raw %9.3f  forward %9.3f  smoother %9.3f  %-5s (n = %zu / %zu / %zu)%s\n", what, r.rms(), f.rms(),
                   s.rms(), unit, r.n, f.n, s.n, s.rms() < f.rms() ? "" : "  <- smoother not better than forward");
     };
-    std::printf("%s:\n", name.c_str());
+    std::printf("%s%s:\n", name.c_str(), seed_arg.c_str());
     row("across-track", er.across, ef.across, es.across, "mm");
     row("height", er.height, ef.height, es.height, "mm");
     row("cant", er.cant, ef.cant, es.cant, "mm");
