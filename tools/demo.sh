@@ -5,7 +5,7 @@
 #      odometers on Modbus TCP 127.0.0.1:1502, PPS on a Unix socket)
 #   3. starts trolleyd with config/sim.toml, data directory and control socket under ./demo-out
 #   4. records the scenario with `trolleyctl start` / `stop`, prints `trolley-log info` of the run
-#   5. processes the run with trolley-process when the build has it, and names the output files
+#   5. processes the run with trolley-process and names the output files (a failure fails the demo)
 # Usage: tools/demo.sh [SCENARIO]   (default config/scenarios/short-gps.toml; about 3 minutes)
 # Environment: BUILD (default build), OUT (default ./demo-out), JOBS.
 set -euo pipefail
@@ -23,14 +23,13 @@ tools/install-deps.sh
 
 say "build ($BUILD)"
 cmake -S . -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTROLLEY_SIM_DEVICES=ON >/dev/null
-targets=(trolleyd trolleyctl trolley-sim trolley-log)
-if grep -q '^build trolley-process:' "$BUILD/build.ninja" 2>/dev/null; then targets+=(trolley-process); fi
+targets=(trolleyd trolleyctl trolley-sim trolley-log trolley-process)
 cmake --build "$BUILD" -j "$JOBS" --target "${targets[@]}"
 SIM=$BUILD/tools/trolley-sim/trolley-sim
 DAEMON=$BUILD/daq/trolleyd/trolleyd
 CTL=$BUILD/tools/trolleyctl/trolleyctl
 LOGTOOL=$BUILD/tools/trolley-log/trolley-log
-PROC=$(find "$BUILD" -name trolley-process -type f -perm -u+x 2>/dev/null | head -n1 || true)
+PROC=$BUILD/processing/trolley-process/trolley-process
 
 mkdir -p "$OUT" /tmp/trolley-sim
 SOCK=$OUT/control.sock
@@ -80,13 +79,16 @@ wait "$SIMPID" || true
 say "trolley-log info $DATA/$NAME"
 "$LOGTOOL" info "$DATA/$NAME"
 
-if [ -n "$PROC" ]; then
-  say "trolley-process"
-  mkdir -p "$OUT/products/$NAME"
-  "$PROC" run "$DATA/$NAME" -o "$OUT/products/$NAME" || echo "trolley-process failed (exit $?)"
-  echo "outputs:"
-  find "$OUT/products/$NAME" -type f | sort | sed 's/^/  /'
-else
-  say "trolley-process is not part of this build: skipping processing"
+say "trolley-process"
+if [ ! -x "$PROC" ]; then
+  echo "demo: trolley-process was not built" >&2
+  exit 1
 fi
+mkdir -p "$OUT/products/$NAME"
+if ! "$PROC" run "$DATA/$NAME" -o "$OUT/products/$NAME"; then
+  echo "demo: trolley-process failed on $DATA/$NAME" >&2
+  exit 1
+fi
+echo "outputs:"
+find "$OUT/products/$NAME" -type f | sort | sed 's/^/  /'
 say "done: run in $DATA/$NAME, daemon log $OUT/trolleyd.log"
