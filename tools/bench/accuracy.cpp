@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <utility>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -113,6 +114,53 @@ Errors compare(const Table& E, const Table& T, const std::vector<double>& twist_
     r.twist.add(E.col("twist_mm_per_m")[k] - lerp(twist_t, a, w));
   }
   return r;
+}
+
+// Lag by regression: e(t) = c0 + lag * (-d truth/dt) + k * centripetal(t), with centripetal =
+// base * v^2 kappa / g from the truth. A pure time shift shows in `lag` (positive = late); an
+// error that merely correlates with the cant ramp (a curvature error on a clothoid under the
+// ramp, through the centripetal correction) is partly separated into k. Moving epochs only
+// (|v| >= 1 m/s). Returns {lag_ms, k}; NaN when too few epochs.
+std::pair<double, double> regress_lag(const Table& E, const Table& T) {
+  const auto& tt = T.col("t_gps_s");
+  double A[3][3] = {}, b[3] = {};
+  size_t n = 0;
+  Interp ip{tt};
+  auto at = [&](const char* c, double t) {
+    size_t a;
+    double w;
+    return ip.at(t, a, w) ? lerp(T.col(c), a, w) : NAN;
+  };
+  for (size_t k = 0; k < E.rows(); k += 2) {
+    const double t = E.col("t_gps_s")[k];
+    const double v = std::abs(at("speed_m_s", t));  // signed on a backward pass
+    if (!(v >= 1.0)) continue;
+    const double rate = -(at("cant_mm", t + 0.05) - at("cant_mm", t - 0.05)) / 0.1;
+    const double cen = v * v * at("curvature_per_m", t) / 9.80665 * 1500.0;
+    const double e = E.col("cant_mm")[k] - at("cant_mm", t);
+    if (!std::isfinite(rate) || !std::isfinite(cen) || !std::isfinite(e)) continue;
+    const double x[3] = {1.0, rate, cen};
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) A[i][j] += x[i] * x[j];
+      b[i] += x[i] * e;
+    }
+    ++n;
+  }
+  if (n < 100) return {NAN, NAN};
+  // 3 x 3 by Cramer's rule.
+  auto det = [](double M[3][3]) {
+    return M[0][0] * (M[1][1] * M[2][2] - M[1][2] * M[2][1]) - M[0][1] * (M[1][0] * M[2][2] - M[1][2] * M[2][0]) +
+           M[0][2] * (M[1][0] * M[2][1] - M[1][1] * M[2][0]);
+  };
+  const double d = det(A);
+  double sol[3];
+  for (int c = 0; c < 3; ++c) {
+    double M[3][3];
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) M[i][j] = j == c ? b[i] : A[i][j];
+    sol[c] = det(M) / d;
+  }
+  return {1e3 * sol[1], sol[2]};
 }
 
 }  // namespace
@@ -246,7 +294,11 @@ int main(int argc, char** argv) {
     row("gauge", er.gauge, ef.gauge, es.gauge, "mm");
     row("twist", er.twist, ef.twist, es.twist, "mm/m");
     row("gradient", er.gradient, ef.gradient, es.gradient, "mrad");
-    std::printf("  smoothed cant lag against truth (cross-correlation peak): %+.0f ms\n\n", best_lag_ms);
+    std::printf("  smoothed cant lag against truth (cross-correlation peak): %+.0f ms\n", best_lag_ms);
+    const auto lr = regress_lag(*RA, *T), lf = regress_lag(*F, *T), ls = regress_lag(*S, *T);
+    std::printf("  cant lag by regression on the truth's rate (+ = late; k = centripetal share left): raw %+.0f ms"
+                " (k %+.2f), forward %+.0f ms (k %+.2f), smoother %+.0f ms (k %+.2f)\n\n",
+                lr.first, lr.second, lf.first, lf.second, ls.first, ls.second);
     (void)kPi;
   }
   fs::remove_all(work);
