@@ -24,6 +24,8 @@ ConfigResult parse_config(std::string_view text, std::string_view source_name) {
   r.key("models.correct_centripetal", boolean(c.correct_centripetal));
   r.key("models.correct_translatory", boolean(c.correct_translatory));
   r.key("models.curvature_half_window_m", number(c.curvature_half_window_m, 0.0, 1000.0));
+  r.key("models.odometer_curvature", boolean(c.odometer_curvature));
+  r.key("models.odometer_curvature_bias_window_m", number(c.odometer_curvature_bias_window_m, 1.0, 10000.0));
   std::string rail = "left";
   r.key("products.reference_rail", choice(rail, {"left", "right"}));
   r.key("products.resample_step_m", number(c.resample_step_m, 0.01, 100.0));

@@ -318,6 +318,24 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
     filters::SyncPolyParams sp;
     sp.max_gap_s = cfg.sync_max_gap_s;
     A.path_m = filters::sync_local_poly(u_odo, path.centre_m, A.u, sp);
+    // Plan curvature from the two measuring wheels (4.55 keeps both): in a curve the outer wheel
+    // rolls farther, d(l_left - l_right) / dl = kappa * b with b the distance of the wheels'
+    // contact points (at the running edges: the gauge, measured by the levers). Slope of a local
+    // line over +-2 m of path: the counts' 0.05 mm resolution gives < 2e-5 /m.
+    VectorXd kappa_odo = VectorXd::Constant(n, kNaN);
+    {
+      const VectorXd lr = filters::sync_local_poly(u_odo, VectorXd(path.left_m - path.right_m), A.u, sp);
+      VectorXd ab = dir * A.path_m;
+      for (Eigen::Index i = 1; i < n; ++i)
+        if (std::isfinite(ab[i - 1])) ab[i] = std::max(ab[i], ab[i - 1]);
+      const VectorXd slope = filters::local_poly_filter(ab, lr, 2.0, 1, filters::Derivative::First);
+      double gsum = 0;
+      Eigen::Index gn = 0;
+      for (Eigen::Index i = 0; i < n; ++i)
+        if (A.valid_gauge[static_cast<size_t>(i)] && std::isfinite(A.gauge_m[i])) gsum += A.gauge_m[i], ++gn;
+      const double b = gn > 0 ? gsum / static_cast<double>(gn) : cal.gauge_nominal_mm * 1e-3;
+      kappa_odo = dir * slope / b;
+    }
     A.accel_x_m_s2 = filters::sync_local_poly(u_odo, odo_accel, A.u, sp);
     A.speed_m_s = filters::sync_local_poly(u_odo, odo_speed, A.u, sp).cwiseAbs();
     A.distance_m = (A.path_m.array() - pass.start_m) * dir;
@@ -444,6 +462,20 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
         const VectorXd ks = filters::local_poly_filter(ch, kappa_adc, kw, 2, filters::Derivative::Value);
         for (Eigen::Index i = 0; i < n; ++i)
           if (std::isfinite(ks[i])) kappa_adc[i] = ks[i];
+        if (cfg.odometer_curvature) {
+          // Better still, the two wheels' curvature (exact in shape, no GPS noise), its slowly
+          // varying bias (wheel dirt: a relative radius change eps reads as eps / b) taken from
+          // the GPS curvature over +-odometer_curvature_bias_window_m; where the two disagree by
+          // more than 2e-3 /m (a wheel slip: 0.1 m on one wheel makes 0.03 /m over the 2 m slope
+          // window) the GPS one is kept.
+          const double bw = cfg.odometer_curvature_bias_window_m;
+          const VectorXd diff = kappa_adc - kappa_odo;
+          const VectorXd bias = filters::local_poly_filter(ch, diff, bw, 1, filters::Derivative::Value);
+          for (Eigen::Index i = 0; i < n; ++i) {
+            const double k = kappa_odo[i] + bias[i];
+            if (std::isfinite(k) && std::abs(k - kappa_adc[i]) < 2e-3) kappa_adc[i] = k;
+          }
+        }
       }
     }
 
