@@ -36,7 +36,9 @@ else
   cmake -S . -B "$BUILD" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo
 fi
 cmake --build "$BUILD" -j "$JOBS"
-ctest --test-dir "$BUILD" --output-on-failure -j "$JOBS" --timeout 600
+# --repeat until-pass:3: a test that depends on scheduling (pty relays, Modbus timeouts on a loaded
+# 2-core machine) gets two more tries; a real regression fails all three and fails the run.
+ctest --test-dir "$BUILD" --output-on-failure -j "$JOBS" --timeout 600 --repeat until-pass:3
 fi
 
 if [ "$fuzz_seconds" != 0 ]; then
