@@ -41,6 +41,31 @@ double median_step(const VectorXd& u) {
   return d[d.size() / 2];
 }
 
+// local_poly_filter on every stride-th sample, linearly interpolated (by index) to all samples:
+// for windows of many metres over 50 Hz samples the full filter costs O(n * window) per call
+// (hours of a long run); a stride of 0.2 s keeps > 100 samples in a 20 m window.
+VectorXd local_poly_strided(const VectorXd& u, const VectorXd& x, double half_window, int order,
+                            filters::Derivative d, Eigen::Index stride) {
+  const Eigen::Index n = std::min(u.size(), x.size());
+  if (stride <= 1 || n < 2 * stride) return filters::local_poly_filter(u.head(n), x.head(n), half_window, order, d);
+  const Eigen::Index m = (n - 1) / stride + 1;
+  VectorXd us(m), xs(m);
+  for (Eigen::Index j = 0; j < m; ++j) us[j] = u[j * stride], xs[j] = x[j * stride];
+  const VectorXd ys = filters::local_poly_filter(us, xs, half_window, order, d);
+  VectorXd y(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Eigen::Index j = std::min(i / stride, m - 1);
+    const Eigen::Index a = j * stride;
+    if (a == i || j + 1 >= m) {
+      y[i] = a == i ? ys[j] : ys[m - 1];
+      continue;
+    }
+    const double w = static_cast<double>(i - a) / static_cast<double>(stride);
+    y[i] = ys[j] + w * (ys[j + 1] - ys[j]);
+  }
+  return y;
+}
+
 // Linear interpolation of y(u) at x (u increasing); NaN outside.
 double interp(const std::vector<double>& u, const std::vector<double>& y, double x) {
   if (u.empty() || x < u.front() || x > u.back()) return kNaN;
@@ -323,12 +348,13 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
     // contact points (at the running edges: the gauge, measured by the levers). Slope of a local
     // line over +-2 m of path: the counts' 0.05 mm resolution gives < 2e-5 /m.
     VectorXd kappa_odo = VectorXd::Constant(n, kNaN);
+    const Eigen::Index stride = std::max<Eigen::Index>(1, static_cast<Eigen::Index>(std::lround(0.2 / dt)));
     {
       const VectorXd lr = filters::sync_local_poly(u_odo, VectorXd(path.left_m - path.right_m), A.u, sp);
       VectorXd ab = dir * A.path_m;
       for (Eigen::Index i = 1; i < n; ++i)
         if (std::isfinite(ab[i - 1])) ab[i] = std::max(ab[i], ab[i - 1]);
-      const VectorXd slope = filters::local_poly_filter(ab, lr, 2.0, 1, filters::Derivative::First);
+      const VectorXd slope = local_poly_strided(ab, lr, 2.0, 1, filters::Derivative::First, stride);
       double gsum = 0;
       Eigen::Index gn = 0;
       for (Eigen::Index i = 0; i < n; ++i)
@@ -459,7 +485,7 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
         for (size_t s = 0; s < slots.size(); ++s)
           if (!slots[s].is_gps) ch[slots[s].k] = res.smoothed.x(estimation::kChainage, static_cast<Eigen::Index>(s));
         for (Eigen::Index i = 1; i < n; ++i) ch[i] = std::max(ch[i], ch[i - 1]);  // non-decreasing abscissa
-        const VectorXd ks = filters::local_poly_filter(ch, kappa_adc, kw, 2, filters::Derivative::Value);
+        const VectorXd ks = local_poly_strided(ch, kappa_adc, kw, 2, filters::Derivative::Value, stride);
         for (Eigen::Index i = 0; i < n; ++i)
           if (std::isfinite(ks[i])) kappa_adc[i] = ks[i];
         if (cfg.odometer_curvature) {
@@ -470,7 +496,7 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
           // window) the GPS one is kept.
           const double bw = cfg.odometer_curvature_bias_window_m;
           const VectorXd diff = kappa_adc - kappa_odo;
-          const VectorXd bias = filters::local_poly_filter(ch, diff, bw, 1, filters::Derivative::Value);
+          const VectorXd bias = local_poly_strided(ch, diff, bw, 1, filters::Derivative::Value, stride);
           for (Eigen::Index i = 0; i < n; ++i) {
             const double k = kappa_odo[i] + bias[i];
             if (std::isfinite(k) && std::abs(k - kappa_adc[i]) < 2e-3) kappa_adc[i] = k;
