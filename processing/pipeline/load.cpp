@@ -66,11 +66,19 @@ class NmeaAssembler {
       ++c.unsupported;
       return;
     }
-    if (auto tm = epochs_.time_message(d.message)) run_.time_messages.push_back({start, tm->reported, tm->kind});
+    // Until this receiver has sent a dated sentence (RMC, ZDA, PJK, GGK), a time of day can only
+    // be dated by the run's start on the host clock, which may be another day than the
+    // receiver's (a simulator, a host clock never set): such times are not used.
+    if (nmea::message_date(d.message)) dated_ = true;
+    if (auto tm = epochs_.time_message(d.message); tm && dated_) run_.time_messages.push_back({start, tm->reported, tm->kind});
     if (epochs_.add(d.message, start)) take_fix();
   }
 
   void take_fix() {
+    if (!dated_) {
+      ++run_.nmea.epochs_undated;
+      return;
+    }
     const auto& f = epochs_.fix();
     GnssEpoch e;
     e.epoch = f.epoch;
@@ -98,6 +106,7 @@ class NmeaAssembler {
   nmea::EpochAssembler epochs_;
   HostTime pending_start_;
   bool pending_ = false;
+  bool dated_ = false;  ///< a dated sentence from this receiver was seen
 };
 
 bool is_nmea_source(const log::Manifest& m, uint16_t id, int& baud) {

@@ -64,7 +64,8 @@ struct GnssEpoch {
 
 struct NmeaCounts {
   uint64_t bytes = 0, sentences = 0, trusted = 0, checksum_errors = 0, other_frame_errors = 0,
-           decode_errors = 0, unsupported = 0, epochs = 0;
+           decode_errors = 0, unsupported = 0, epochs = 0,
+           epochs_undated = 0;  ///< fix epochs before the receiver's first dated sentence (not used)
 };
 
 struct RawRun {

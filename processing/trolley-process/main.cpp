@@ -169,7 +169,8 @@ int main(int argc, char** argv) {
   summary["records_by_type"] = run.records_by_type;
   summary["nmea"] = {{"bytes", run.nmea.bytes}, {"sentences", run.nmea.sentences}, {"trusted", run.nmea.trusted},
                      {"checksum_errors", run.nmea.checksum_errors}, {"other_frame_errors", run.nmea.other_frame_errors},
-                     {"decode_errors", run.nmea.decode_errors}, {"epochs", run.nmea.epochs}};
+                     {"decode_errors", run.nmea.decode_errors}, {"epochs", run.nmea.epochs},
+                     {"epochs_before_first_dated_sentence", run.nmea.epochs_undated}};
   summary["log"] = {{"good_records", run.read_stats.good_records}, {"corrupt_spans", run.read_stats.corrupt_spans},
                     {"truncated_tail_bytes", run.read_stats.truncated_tail_bytes},
                     {"segments", run.read_stats.segments}, {"gap_records_lost", run.gap_records_lost}};
