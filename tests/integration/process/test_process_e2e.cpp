@@ -130,7 +130,11 @@ TEST(ProcessE2E, GaugeAndHeightAreNearTruth) {
 TEST(ProcessE2E, ForwardAndBackwardPassesAreSplitAndComparable) {
   const auto run = tmp("fb-run"), out = tmp("fb-out");
   ASSERT_EQ(sh(sim() + " log config/scenarios/fwd-bwd-gps.toml -o " + run.string()).code, 0);
-  const auto r = sh(proc() + " run " + run.string() + " -o " + out.string() + " --quiet");
+  // The pass split precedes the filter, so one filter iteration is enough here (it halves the
+  // run time, which matters under the sanitizers at -O0).
+  const auto cfg = tmp("one-iteration.toml");
+  std::ofstream(cfg) << "[filter]\niterations = 1\n";
+  const auto r = sh(proc() + " run " + run.string() + " -o " + out.string() + " --quiet --config " + cfg.string());
   ASSERT_EQ(r.code, 0) << r.out;
   std::ifstream sj(out / "summary.json");
   const auto s = nlohmann::json::parse(sj);
