@@ -1,3 +1,4 @@
+#include "drivers/io/modbus_poll.hpp"
 #include "drivers/odometer/odometer.hpp"
 
 #include <algorithm>
@@ -142,15 +143,10 @@ void OdometerDriver::run_modbus(std::stop_token stop) {
   const Duration period = Duration::from_seconds(1.0 / config_.rate_hz);
   HostTime next_tick = host_now();
   while (!stop.stop_requested()) {
-    if (!client.is_connected()) {
-      std::string error;
-      if (!client.connect(error)) {
-        reporter_.disconnected(error, true);
-        if (!io::sleep_for(stop, backoff.next())) return;
-        continue;
-      }
-      reporter_.connected(client.describe());
-      next_tick = host_now();
+    if (const auto ready = io::ensure_connected(client, reporter_, backoff, stop, next_tick);
+        ready != io::PollReady::Ready) {
+      if (ready == io::PollReady::Stop) return;
+      continue;
     }
     if (!io::sleep_until(stop, next_tick)) return;
     const io::ModbusResult res = client.read_registers(config_.function_code, config_.base_address, regs);
