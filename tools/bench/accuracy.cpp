@@ -6,7 +6,7 @@
 // Comparison at equal GPS time: truth (100 Hz) is interpolated linearly to each epoch. Across-
 // track = position error projected on the truth azimuth's right normal; along-track errors do not
 // enter. Twist is compared on the same definition as the product: (cant(l + b/2) - cant(l - b/2))
-// / b with b = 3 m, the truth's computed from its own cant over its own chainage. Epochs within
+// / b with b = 3 m, which the truth file carries under the same name. Epochs within
 // 5 m of a pass's start or end are left out (filter edges, start/stop accelerations): the
 // printout says how many epochs each figure uses.
 #include <unistd.h>
@@ -29,7 +29,6 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kEdge_m = 5.0;
-constexpr double kTwistBase_m = 3.0;
 
 bool run(const std::string& cmd) {
   std::fprintf(stderr, "+ %s\n", cmd.c_str());
@@ -61,38 +60,12 @@ struct Stat {
   double rms() const { return n ? std::sqrt(sum2 / static_cast<double>(n)) : NAN; }
 };
 
-// Truth twist on the product's definition, per truth row.
-std::vector<double> truth_twist(const Table& T) {
-  const auto& l = T.col("chainage_m");
-  const auto& c = T.col("cant_mm");
-  // chainage is monotonic within a pass but not across a reversal: interpolate locally.
-  std::vector<double> out(l.size(), NAN);
-  const double hb = 0.5 * kTwistBase_m;
-  for (size_t i = 0; i < l.size(); ++i) {
-    auto find = [&](double target, int step) -> double {
-      for (size_t j = i; j < l.size() && j + 1 > 0; j = step > 0 ? j + 1 : j - 1) {
-        const size_t k = step > 0 ? j + 1 : j - 1;
-        if (k >= l.size()) break;
-        const double a = l[j], b = l[k];
-        if ((a - target) * (b - target) <= 0 && a != b) return c[j] + (target - a) / (b - a) * (c[k] - c[j]);
-        if (std::abs(l[k] - l[i]) > 3 * kTwistBase_m) break;
-      }
-      return NAN;
-    };
-    double lo = find(l[i] - hb, 1), hi = find(l[i] + hb, 1);
-    if (!std::isfinite(lo)) lo = find(l[i] - hb, -1);
-    if (!std::isfinite(hi)) hi = find(l[i] + hb, -1);
-    out[i] = (hi - lo) / kTwistBase_m;
-  }
-  return out;
-}
-
 struct Errors {
   Stat across, height, cant, gauge, twist, gradient;
 };
 
 // Errors of an epochs-like table (smoothed or forward) against truth.
-Errors compare(const Table& E, const Table& T, const std::vector<double>& twist_t,
+Errors compare(const Table& E, const Table& T,
                const std::vector<double>& pass_start, const std::vector<double>& pass_end) {
   Errors r;
   Interp ip{T.col("t_gps_s")};
@@ -111,7 +84,7 @@ Errors compare(const Table& E, const Table& T, const std::vector<double>& twist_
     r.cant.add(E.col("cant_mm")[k] - lerp(T.col("cant_mm"), a, w));
     r.gauge.add(E.col("gauge_mm")[k] - lerp(T.col("gauge_mm"), a, w));
     r.gradient.add(E.col("gradient_mrad")[k] - lerp(T.col("gradient_mrad"), a, w));
-    r.twist.add(E.col("twist_mm_per_m")[k] - lerp(twist_t, a, w));
+    r.twist.add(E.col("twist_mm_per_m")[k] - lerp(T.col("twist_mm_per_m"), a, w));
   }
   return r;
 }
@@ -210,7 +183,6 @@ int main(int argc, char** argv) {
       continue;
     }
     if (fs::exists(fwd)) F = trolley::products::read_csv(fwd.string(), err);
-    const auto twist_t = truth_twist(*T);
     // Pass extents from the smoothed epochs.
     std::vector<double> ps(64, NAN), pe(64, NAN);
     for (size_t k = 0; k < S->rows(); ++k) {
@@ -218,8 +190,8 @@ int main(int argc, char** argv) {
       if (!std::isfinite(ps[p])) ps[p] = S->col("chainage_m")[k];
       pe[p] = S->col("chainage_m")[k];
     }
-    const Errors es = compare(*S, *T, twist_t, ps, pe);
-    const Errors ef = compare(*F, *T, twist_t, ps, pe);
+    const Errors es = compare(*S, *T, ps, pe);
+    const Errors ef = compare(*F, *T, ps, pe);
     // Raw: GPS reduced positions; ADC cant, gauge, gradient; twist from raw cant over truth chainage.
     Errors er;
     {
