@@ -148,6 +148,17 @@ Sparse inverse_of(const Sparse& M) {
   return R;
 }
 
+double wrap_pi(double a);
+
+// a - b with the azimuth difference taken to (-pi, pi]: states on different branches of the
+// azimuth (a backward start from atan2 at -3.1 rad, a reference that ran on to +3.2 rad) are
+// 0.08 rad apart, not 2 pi. Every deviation from a linearisation reference goes through here.
+StateVector deviation(const StateVector& a, const StateVector& b) {
+  StateVector d = a - b;
+  d(kAzimuth) = wrap_pi(d(kAzimuth));
+  return d;
+}
+
 StateVector apply(const Sparse& M, const StateVector& d) {  // (I + M) d
   StateVector out = d;
   for (int e = 0; e < M.n; ++e) out(M.r[e]) += M.v[e] * d(M.c[e]);
@@ -356,7 +367,7 @@ void predict_forward(StateVector& x, StateMatrix& P, double dt, const AbsoluteMo
                      Linearisation& L) {
   if (ref) {
     linearise(*ref, dt, p, L);
-    x = L.fx + apply(L.M, x - *ref);  // f(ref) + Phi (x - ref)
+    x = L.fx + apply(L.M, deviation(x, *ref));  // f(ref) + Phi (x - ref)
   } else {
     linearise(x, dt, p, L);
     x = L.fx;
@@ -373,7 +384,7 @@ void predict_backward(StateVector& x, StateMatrix& P, double dt, const AbsoluteM
   if (ref) {
     linearise(*ref, dt, p, L);
     const Sparse Mi = inverse_of(L.M);
-    x = *ref + apply(Mi, x - L.fx);
+    x = *ref + apply(Mi, deviation(x, L.fx));
   } else {
     // Newton on f(y) = x, starting from the first-order backward step.
     const StateVector target = x;
@@ -525,7 +536,9 @@ void run_backward(const Runner& R, SmootherResult& res, std::vector<StateVector>
                                                      : initial_state_from_data(R.e, R.p, true);
   if (R.p.fix_odometer_scale) x(kOdometerScale) = R.p.odometer_scale;
   if (R.p.fix_gradient_offset) x(kGradientOffset) = R.p.gradient_offset_rad;
-  StateMatrix P = prior(R.p.diffuse_sigma, R.p);
+  // Linearised about a reference the filter is linear and may start diffuse; as an EKF it needs
+  // a weak prior on the states that enter nonlinearly (see default_backward_ekf_sigma).
+  StateMatrix P = prior(R.ref(n - 1) ? R.p.diffuse_sigma : R.p.backward_ekf_sigma, R.p);
   Linearisation L;
   res.backward_used.assign(n, 0);
   res.backward_rejected.assign(n, 0);
@@ -571,6 +584,15 @@ StateSigma default_initial_sigma() {
 }
 
 StateSigma default_diffuse_sigma() { return 1000.0 * default_initial_sigma(); }
+
+StateSigma default_backward_ekf_sigma() {
+  StateSigma s = default_diffuse_sigma();
+  const StateSigma init = default_initial_sigma();
+  for (int i : {static_cast<int>(kSpeed), static_cast<int>(kAzimuth), static_cast<int>(kCurvature),
+                static_cast<int>(kCantRate), static_cast<int>(kOdometerScale)})
+    s(i) = init(i);
+  return s;
+}
 
 StateVector propagate(const StateVector& x, double dt_s) {
   Linearisation L;

@@ -39,7 +39,8 @@
 // Gamma := -Phi^-1 Gamma (5.34)-(5.35); the backward state propagation inverts the forward one
 // (5.36) by Newton iteration on f (Phi is unit triangular up to ordering, Phi^-1 = I - M + M^2),
 // rather than with the linear extrapolation (5.40). It starts from a diffuse prior (`diffuse`) so
-// that the prior is not counted twice. Two-filter smoother (5.41)-(5.42): the thesis combines the
+// that the prior is not counted twice (as an EKF, without a reference, a weak prior on the
+// nonlinear states; see default_backward_ekf_sigma). Two-filter smoother (5.41)-(5.42): the thesis combines the
 // two a-posteriori estimates, which counts the observation of epoch k twice; here the forward
 // a-posteriori estimate is combined with the backward PREDICTION at k (all data after k), which is
 // the exact fixed-interval smoother for a linear model, evaluated in the equivalent form
@@ -156,10 +157,23 @@ using StateSigma = StateVector;
 /// E,N,H 1 m, l 0.01 m, v 0.5 m/s, tau 0.1 rad, kappa 0.01 1/m, beta 0.01 rad, n' 0.001 rad/m,
 /// mu 1e-3, s 0.01 m, alpha 0.01 rad, alpha0 0.005 rad.
 [[nodiscard]] StateSigma default_initial_sigma();
-/// Default diffuse prior of the backward filter: 1000 x the initial sigma. The prior's information
-/// leaks into the smoother as about (sigma_smoothed / sigma_diffuse)^2 x (prior offset), i.e.
-/// < 1e-5 sigma here; larger values start to cost digits in the first backward updates.
+/// Default diffuse prior of the backward filter when it is linearised about a reference (then it
+/// is a linear filter): 1000 x the initial sigma. The prior's information leaks into the smoother
+/// as about (sigma_smoothed / sigma_diffuse)^2 x (prior offset), i.e. < 1e-5 sigma here; larger
+/// values start to cost digits in the first backward updates.
 [[nodiscard]] StateSigma default_diffuse_sigma();
+/// Default prior of the backward filter as an EKF (no reference): diffuse in the states that
+/// enter the model linearly, the initial sigma in speed, azimuth, curvature, cant rate and
+/// odometer scale. Those five enter through sin, cos and products (v sin tau, v^2 kappa, n' v,
+/// mu (l - l0)): diffuse, the first fixes of a backward start at standstill (where tau and kappa
+/// are not observable) throw the EKF onto a wrong branch -- curvature 50 /m, then kilometres off
+/// once the trolley moves -- and at the end of a 10 km pass mu (l - l0) with mu and l both
+/// diffuse linearises 10 m wrong (long-gps did both).
+/// The two-filter combination counts this prior twice: against a diffuse EKF start the smoothed
+/// states move by 0.3 sigma in the last seconds of a run and < 0.01 sigma elsewhere (test
+/// RtsAndTwoFilterSmootherAgreeOnLinearisedModel). A pass linearised about a reference (the
+/// pipeline's last iteration) starts diffuse and is exact.
+[[nodiscard]] StateSigma default_backward_ekf_sigma();
 
 struct AbsoluteModelParams {
   MeasurementNoise noise;
@@ -171,7 +185,8 @@ struct AbsoluteModelParams {
   bool fix_gradient_offset = false;   ///< hold alpha0 (5.4.3)
   double gradient_offset_rad = 0.0;   ///< its value when held, and the initial value otherwise
   StateSigma initial_sigma = default_initial_sigma();
-  StateSigma diffuse_sigma = default_diffuse_sigma();
+  StateSigma diffuse_sigma = default_diffuse_sigma();            ///< backward start, with a reference
+  StateSigma backward_ekf_sigma = default_backward_ekf_sigma();  ///< backward start, as an EKF
 };
 
 enum class SmootherKind { TwoFilter, Rts };

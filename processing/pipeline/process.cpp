@@ -25,10 +25,11 @@ using estimation::StateVector;
 constexpr double kPi = 3.14159265358979323846;
 const double kNaN = std::nan("");
 
+// To (-pi, pi]. Not a subtraction loop: a diverged azimuth (1e6 rad) must not cost seconds.
 double wrap_pi(double a) {
-  while (a > kPi) a -= 2 * kPi;
-  while (a <= -kPi) a += 2 * kPi;
-  return a;
+  if (!std::isfinite(a)) return a;
+  a = std::remainder(a, 2 * kPi);  // [-pi, pi]
+  return a <= -kPi ? a + 2 * kPi : a;
 }
 
 VectorXd to_vec(const std::vector<double>& v) { return Eigen::Map<const VectorXd>(v.data(), static_cast<Eigen::Index>(v.size())); }

@@ -1,4 +1,4 @@
-// accuracy [--seed N] [scenario.toml ...]: for each scenario, `trolley-sim log` + `trolley-sim truth`, `trolley-process run
+// accuracy [--seed N] [--config FILE] [scenario.toml ...]: for each scenario, `trolley-sim log` + `trolley-sim truth`, `trolley-process run
 // --raw`, then RMS errors against truth of the raw measurement, the forward filter and the
 // smoother for across-track position, height, cant, gauge, twist and gradient, and the lag of
 // the smoothed cant (peak of the cross-correlation with truth).
@@ -141,12 +141,15 @@ std::pair<double, double> regress_lag(const Table& E, const Table& T) {
 int main(int argc, char** argv) {
   std::vector<std::string> scenarios;
   std::string seed_arg;  // --seed N: passed to trolley-sim log and truth (default: the simulator's)
+  std::string config_arg;  // --config FILE: processing configuration for trolley-process (default: its defaults)
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--seed" && i + 1 < argc) {
       seed_arg = std::string(" --seed ") + argv[++i];
+    } else if (a == "--config" && i + 1 < argc) {
+      config_arg = std::string(" --config ") + argv[++i];
     } else if (a == "--help" || a == "-h") {
-      std::printf("usage: accuracy [--seed N] [scenario.toml ...]\n");
+      std::printf("usage: accuracy [--seed N] [--config FILE] [scenario.toml ...]\n");
       return 0;
     } else {
       scenarios.push_back(a);
@@ -165,7 +168,7 @@ int main(int argc, char** argv) {
     const fs::path rd = work / (name + "-run"), od = work / (name + "-out"), tf = work / (name + "-truth.csv");
     if (!run(std::string(TROLLEY_SIM_BIN) + " log " + sc + " -o " + rd.string() + seed_arg + " >/dev/null") ||
         !run(std::string(TROLLEY_SIM_BIN) + " truth " + sc + " -o " + tf.string() + seed_arg + " >/dev/null") ||
-        !run(std::string(TROLLEY_PROCESS_BIN) + " run " + rd.string() + " -o " + od.string() + " --raw --quiet >/dev/null")) {
+        !run(std::string(TROLLEY_PROCESS_BIN) + " run " + rd.string() + " -o " + od.string() + config_arg + " --raw --quiet >/dev/null")) {
       std::printf("%s: FAILED to simulate or process\n", name.c_str());
       status = 1;
       continue;

@@ -49,10 +49,11 @@ struct SyntheticTrack {
   }
   static double gauge_at(double l) { return 1.435 + 0.002 * std::sin(l / 15.0); }
 
-  explicit SyntheticTrack(double length = 400.0) : length_m(length) {
+  /// start_azimuth_rad: 3.0 makes the circle carry the azimuth across +-pi (at about l = 250 m).
+  explicit SyntheticTrack(double length = 400.0, double start_azimuth_rad = 0.3) : length_m(length) {
     const std::size_t n = static_cast<std::size_t>(length / kStep) + 2;
     E.resize(n), N.resize(n), H.resize(n), tau.resize(n);
-    double e = 1000.0, nn = 2000.0, h = 400.0, t = 0.3;  // start azimuth 0.3 rad
+    double e = 1000.0, nn = 2000.0, h = 400.0, t = start_azimuth_rad;
     for (std::size_t i = 0; i < n; ++i) {
       E[i] = e, N[i] = nn, H[i] = h, tau[i] = t;
       const double l = static_cast<double>(i) * kStep;

@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <random>
 #include <vector>
 
 #include "processing/estimation/absolute_model.hpp"
@@ -123,6 +125,26 @@ TEST(AbsoluteModel, RtsAndTwoFilterSmootherAgreeOnLinearisedModel) {
     }
   EXPECT_LT(worst_x, 1e-4);
   EXPECT_LT(worst_s, 1e-4);
+  // As an EKF (no reference) the backward filter starts with a weak prior on v, tau, kappa, n'
+  // (default_backward_ekf_sigma), which the combination counts twice: a small fraction of sigma,
+  // largest in the last seconds where the backward filter has little data of its own.
+  AbsoluteModelParams p_diffuse = p;
+  p_diffuse.backward_ekf_sigma = p.diffuse_sigma;
+  const SmootherResult d = smooth(e, p_diffuse);
+  ASSERT_TRUE(d.ok);
+  double worst_leak = 0, worst_leak_inside = 0;
+  for (Eigen::Index k = 0; k < first.smoothed.x.cols(); ++k)
+    for (int s = 0; s < kStateCount; ++s) {
+      const double rel = std::fabs(first.smoothed.x(s, k) - d.smoothed.x(s, k)) / first.smoothed.sigma(s, k);
+      worst_leak = std::max(worst_leak, rel);
+      if (k + 50 < first.smoothed.x.cols()) worst_leak_inside = std::max(worst_leak_inside, rel);
+    }
+  std::printf("EKF backward prior vs diffuse: worst %.2e sigma, %.2e sigma > 10 s before the end\n", worst_leak,
+              worst_leak_inside);
+  // Measured 0.31 / 0.009 sigma: in the last seconds the two EKF runs also linearise about
+  // different estimates. Products come from a pass about a reference (diffuse start, exact).
+  EXPECT_LT(worst_leak, 0.5);
+  EXPECT_LT(worst_leak_inside, 0.02);
   // The EKF pair differs by more: the EKF's forward and backward passes linearise at different
   // estimates (and Gamma, Q depend on the estimated speed), the RTS pass only at the forward one.
   // In the last seconds the backward EKF still runs on its diffuse start, so the comparison skips
@@ -135,6 +157,86 @@ TEST(AbsoluteModel, RtsAndTwoFilterSmootherAgreeOnLinearisedModel) {
     for (int s = 0; s < kStateCount; ++s)
       worst_ekf = std::max(worst_ekf, std::fabs(first.smoothed.x(s, k) - c.smoothed.x(s, k)) / c.smoothed.sigma(s, k));
   EXPECT_LT(worst_ekf, 0.3);
+}
+
+// A track whose azimuth crosses +-pi: the backward filter starts from atan2 on the other branch
+// (-3.0 rad) than a reference that ran on continuously (+3.3 rad). A second pass linearised
+// about the first smoothed solution must be as good as the first, not thrown 2 pi off (it was:
+// long-gps diverged by kilometres in its second iteration).
+TEST(AbsoluteModel, ReferencePassSurvivesAzimuthAcrossPi) {
+  const SyntheticTrack track(400.0, 3.0);
+  const SimNoise nz;
+  std::vector<TruthEpoch> truth;
+  const auto e = test::simulate(track, test::uniform_times(320.0, 0.2), 5, nz, truth);
+  ASSERT_GT(truth.back().tau, 3.2);  // the track really crosses pi
+  const AbsoluteModelParams p = test::params_for(nz);
+  const SmootherResult first = smooth(e, p);
+  ASSERT_TRUE(first.ok) << first.error;
+  std::vector<StateVector> ref(e.size());
+  for (std::size_t k = 0; k < e.size(); ++k) ref[k] = first.smoothed.x.col(static_cast<Eigen::Index>(k));
+  SmootherOptions opt;
+  opt.reference = ref;
+  const SmootherResult second = smooth(e, p, opt);
+  ASSERT_TRUE(second.ok) << second.error;
+  Rms a1, a2, b2;
+  for (std::size_t k = 50; k + 50 < e.size(); ++k) {
+    const auto kk = static_cast<Eigen::Index>(k);
+    a1.add(across(truth[k], first.smoothed.x, kk));
+    a2.add(across(truth[k], second.smoothed.x, kk));
+    b2.add(across(truth[k], second.backward.x, kk));
+  }
+  EXPECT_LT(a2.value(), 1.2 * a1.value() + 1e-4);
+  EXPECT_LT(a2.value(), 0.01);  // 8 mm fixes at 1 Hz, smoothed: a few mm
+  EXPECT_LT(b2.value(), 0.05);  // the backward filter alone stays on the track
+}
+
+// A run that ends standing still (the operator stops at the end of the section): the backward
+// filter starts there, where neither azimuth nor curvature is observable. Its start must not
+// let them run wild (it did with a fully diffuse prior: curvature of 50 /m at standstill, then
+// kilometres off once the trolley "moved" again in backward time, on long-gps).
+TEST(AbsoluteModel, BackwardFilterStartingAtStandstillStaysOnTrack) {
+  const SyntheticTrack track(200.0);
+  const SimNoise nz;
+  std::vector<TruthEpoch> truth;
+  auto e = test::simulate(track, test::uniform_times(140.0, 0.2), 5, nz, truth);
+  // 30 s standing at the last position: odometer constant, GPS scattering about the same point.
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> g(0.0, 1.0);
+  const TruthEpoch stop = truth.back();
+  const estimation::EpochObservations last = e.back();
+  for (int k = 1; k <= 150; ++k) {
+    TruthEpoch t = stop;
+    t.t_s += 0.2 * k;
+    t.v = 0.0;
+    truth.push_back(t);
+    EpochObservations o = last;
+    o.t = last.t + Duration::from_seconds(0.2 * k);
+    o.mask = kObsOdometer | kObsCant | kObsGauge | kObsGradient;
+    if (k % 5 == 0) {
+      o.mask |= kObsPosition | kObsHeight;
+      o.E_m = stop.E + nz.gps_h_m * g(rng), o.N_m = stop.N + nz.gps_h_m * g(rng), o.H_m = stop.H + nz.gps_v_m * g(rng);
+    }
+    o.odometer_m = last.odometer_m + nz.odometer_m * g(rng);
+    o.beta_rad = stop.beta + nz.beta_rad * g(rng);
+    o.gauge_m = stop.gauge + nz.gauge_m * g(rng);
+    o.alpha_rad = stop.alpha - nz.gradient_offset_rad + nz.alpha_rad * g(rng);
+    e.push_back(o);
+  }
+  const SmootherResult r = smooth(e, test::params_for(nz));
+  ASSERT_TRUE(r.ok) << r.error;
+  Rms back, fwd, sm;
+  double worst_kappa = 0;
+  for (std::size_t k = 50; k + 10 < e.size(); ++k) {
+    const auto kk = static_cast<Eigen::Index>(k);
+    back.add(across(truth[k], r.backward.x, kk));
+    fwd.add(across(truth[k], r.forward.x, kk));
+    sm.add(across(truth[k], r.smoothed.x, kk));
+    worst_kappa = std::max(worst_kappa, std::fabs(r.backward.x(kCurvature, kk)));
+  }
+  EXPECT_LT(worst_kappa, 0.01);  // the track's sharpest curve is 1/500 m
+  // The backward filter alone is as good as the forward one (before the fix: 2.7 m against 0.04 m).
+  EXPECT_LT(back.value(), 2.0 * fwd.value());
+  EXPECT_LT(sm.value(), 0.01);
 }
 
 // Synthetic truth: the smoother beats the forward filter and the raw observations, and its errors
