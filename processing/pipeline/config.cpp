@@ -42,6 +42,9 @@ ConfigResult parse_config(std::string_view text, std::string_view source_name) {
   r.key("gps.dop_threshold", number(w.dop_threshold, 0.5, 100.0));
   r.key("gps.dop_deweight_factor", number(w.dop_deweight_factor, 1.0, 1e6));
   r.key("gps.use_pjk_grid", boolean(c.use_pjk_grid));
+  r.key("gps.wrong_fix_detection", boolean(c.wrong_fix.enabled));
+  r.key("gps.wrong_fix_half_window_s", number(c.wrong_fix.half_window_s, 1.0, 600.0));
+  r.key("gps.wrong_fix_chi2", number(c.wrong_fix.chi2_threshold, 1.0, 1e6));
   std::string kind;
   auto& p = c.projection;
   r.key("gps.projection.kind", choice(kind, {"transverse-mercator", "utm", "local"}));

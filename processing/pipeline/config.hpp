@@ -5,6 +5,7 @@
 #include <string_view>
 
 #include "processing/estimation/absolute_model.hpp"
+#include "processing/estimation/wrong_fix.hpp"
 #include "processing/filters/mad.hpp"
 #include "processing/models/gauge.hpp"
 #include "processing/models/gps.hpp"
@@ -36,6 +37,7 @@ struct ProcessingConfig {
   models::ReferenceRail reference_rail = models::ReferenceRail::Left;  ///< [products]
   models::GpsWeighting gps_weights;        ///< [gps] Table 6-2
   bool use_pjk_grid = false;               ///< [gps] take PTNL,PJK grid coordinates as received
+  estimation::WrongFixParams wrong_fix;    ///< [gps] wrong_fix_*: wrong RTK fixes from smoothed residuals
   bool projection_from_run = true;         ///< [gps.projection] unset: the run manifest's projection
   models::ProjectionSpec projection;       ///< [gps.projection]
   estimation::AbsoluteModelParams filter;  ///< [filter] Tables 6-2, 6-3, gating, holds

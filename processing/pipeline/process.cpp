@@ -6,6 +6,7 @@
 #include <numeric>
 
 #include "processing/estimation/absolute_model.hpp"
+#include "processing/estimation/wrong_fix.hpp"
 #include "processing/filters/mad.hpp"
 #include "processing/filters/polyfir.hpp"
 #include "processing/filters/reconstruct.hpp"
@@ -289,6 +290,8 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
   nlohmann::json pass_summary = nlohmann::json::array();
   estimation::FilterStats total_stats;
   size_t gps_used_total = 0;
+  size_t wrong_fix_total = 0;
+  nlohmann::json wrong_fix_stretches = nlohmann::json::array();
   const double base_mm = cal.cant_base_mm;
   int pass_no = 0;
   for (const auto& pass : passes) {
@@ -411,7 +414,16 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
     }
     VectorXd beta_obs(n), gps_E(ng), gps_N(ng), gps_H(ng);
     VectorXd raw_E, raw_N, raw_H;  // first iteration: independent of any filter result
-    for (int iter = 0; iter < std::max(1, cfg.iterations); ++iter) {
+    // Suspected wrong fixes (estimation/wrong_fix.hpp), per GPS epoch of the pass: excluded from
+    // the next smoothing. Found after every smoothing; in the last iteration the smoother runs
+    // again while the set changes (at most twice more), so the products never rest on a solution
+    // that was pulled towards a wrong fix.
+    std::vector<uint8_t> wrong_fix(static_cast<size_t>(ng), 0);
+    std::vector<size_t> gps_slot(static_cast<size_t>(ng), 0);
+    for (size_t s = 0; s < slots.size(); ++s)
+      if (slots[s].is_gps) gps_slot[static_cast<size_t>(slots[s].k)] = s;
+    const int n_iter = std::max(1, cfg.iterations);
+    for (int iter = 0; iter < n_iter; ++iter) {
       // Cant reading without the centripetal acceleration of the previous solution's curvature.
       for (Eigen::Index i = 0; i < n; ++i) {
         const double ay = models::centripetal_left_m_s2(A.speed_m_s[i], kappa_adc[i]);
@@ -444,8 +456,8 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
         if (sl.is_gps) {
           const auto& g = gps[gsel[static_cast<size_t>(sl.k)]];
           o.t = g.t;
-          if (std::isfinite(gps_E[sl.k])) {
-            o.mask = estimation::kObsPosition | estimation::kObsHeight;
+          if (std::isfinite(gps_E[sl.k])) {  // values always, so a re-admitted fix has them
+            if (!wrong_fix[static_cast<size_t>(sl.k)]) o.mask = estimation::kObsPosition | estimation::kObsHeight;
             o.E_m = gps_E[sl.k], o.N_m = gps_N[sl.k], o.H_m = gps_H[sl.k];
             o.var_E_m2 = o.var_N_m2 = g.sigma.horizontal_m * g.sigma.horizontal_m;
             o.var_H_m2 = g.sigma.vertical_m * g.sigma.vertical_m;
@@ -464,6 +476,32 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
       if (!reference.empty()) opt.reference = reference;
       res = estimation::smooth(obs, cfg.filter, opt);
       if (!res.ok) return error = "pass " + std::to_string(pass_no) + ": " + res.error, false;
+      for (int round = 0; cfg.wrong_fix.enabled; ++round) {
+        std::vector<estimation::GpsResidual> rr(static_cast<size_t>(ng));
+        for (Eigen::Index k = 0; k < ng; ++k) {
+          const size_t ku = static_cast<size_t>(k);
+          const auto c = static_cast<Eigen::Index>(gps_slot[ku]);
+          const auto& g = gps[gsel[ku]];
+          auto& e = rr[ku];
+          e.t_s = u_g[k];
+          e.valid = std::isfinite(gps_E[k]);
+          e.dE_m = gps_E[k] - res.smoothed.x(estimation::kEasting, c);
+          e.dN_m = gps_N[k] - res.smoothed.x(estimation::kNorthing, c);
+          e.dH_m = gps_H[k] - res.smoothed.x(estimation::kHeight, c);
+          e.sigma_h_m = g.sigma.horizontal_m, e.sigma_v_m = g.sigma.vertical_m;
+        }
+        auto w = estimation::detect_wrong_fixes(rr, cfg.wrong_fix);
+        if (w.suspect == wrong_fix) break;
+        wrong_fix = std::move(w.suspect);
+        if (iter + 1 < n_iter || round >= 2) break;  // the next iteration (or nothing) uses the new set
+        for (Eigen::Index k = 0; k < ng; ++k) {
+          auto& o = obs[gps_slot[static_cast<size_t>(k)]];
+          const bool use = std::isfinite(gps_E[k]) && !wrong_fix[static_cast<size_t>(k)];
+          o.mask = use ? static_cast<uint8_t>(estimation::kObsPosition | estimation::kObsHeight) : uint8_t{0};
+        }
+        res = estimation::smooth(obs, cfg.filter, opt);
+        if (!res.ok) return error = "pass " + std::to_string(pass_no) + ": " + res.error, false;
+      }
       // Next iteration: curvature at ADC epochs, azimuth at GPS epochs, relinearise.
       reference.resize(slots.size());
       for (size_t s = 0; s < slots.size(); ++s) {
@@ -623,6 +661,19 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
       out.raw_gps.col("quality").push_back(g.quality);
     }
     gps_used_total += static_cast<size_t>(ng);
+    size_t wrong_fix_epochs = 0;
+    for (size_t k = 0; k < wrong_fix.size(); ++k) {
+      if (!wrong_fix[k]) continue;
+      ++wrong_fix_epochs;
+      const double t = gps[gsel[k]].t.seconds();
+      if (k > 0 && wrong_fix[k - 1] && !wrong_fix_stretches.empty()) {
+        wrong_fix_stretches.back()["end_t_gps_s"] = t;
+        wrong_fix_stretches.back()["epochs"] = wrong_fix_stretches.back()["epochs"].get<size_t>() + 1;
+      } else {
+        wrong_fix_stretches.push_back({{"pass", pass_no}, {"start_t_gps_s", t}, {"end_t_gps_s", t}, {"epochs", 1}});
+      }
+    }
+    wrong_fix_total += wrong_fix_epochs;
     const auto& fs = res.forward_stats;
     total_stats.epochs += fs.epochs;
     for (int b = 0; b < 6; ++b) total_stats.used[b] += fs.used[b], total_stats.rejected[b] += fs.rejected[b], total_stats.forced[b] += fs.forced[b];
@@ -632,7 +683,7 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
                             {"start_chainage_m", pass.start_m}, {"end_chainage_m", pass.end_m},
                             {"start_t_gps_s", (t0 + Duration::from_seconds(ua)).seconds()},
                             {"duration_s", ub - ua}, {"epochs", slots.size()}, {"gps_epochs", ng},
-                            {"bridged_epochs", bridged}});
+                            {"bridged_epochs", bridged}, {"gps_wrong_fix_epochs", wrong_fix_epochs}});
   }
   if (out.epochs.rows() == 0) return error = "no pass had enough ADC samples to be processed", false;
 
@@ -653,6 +704,9 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
   out.summary["odometer_samples"] = odo.t_host.size();
   out.summary["gps_epochs"] = run.gnss.size();
   out.summary["gps_epochs_used"] = gps_used_total;
+  // Fixes excluded as suspected wrong fixes (estimation/wrong_fix.hpp), with their stretches.
+  out.summary["gps_wrong_fix"] = {{"enabled", cfg.wrong_fix.enabled}, {"epochs", wrong_fix_total},
+                                  {"stretches", wrong_fix_stretches}};
   out.summary["gps_quality_classes"] = quality_classes;
   out.summary["projection_from_run"] = from_run;
   out.summary["blunders"] = {{"cant", mad_beta.blunders}, {"gradient", mad_alpha.blunders}, {"gauge", mad_gauge.blunders}};
