@@ -131,7 +131,12 @@ struct MeasurementNoise {
 
 /// Table 6-3: standard deviations of the disturbance vector w (5.75) per reference interval.
 struct ProcessNoise {
-  double tangential_accel_m_s2 = 0.01;       ///< a_t
+  /// a_t. Table 6-3 has 0.01 m/s^2; here 0.1: the operator starts and stops at up to 0.2 m/s^2
+  /// (thesis 4.4.5), and with 0.01 the speed state cannot follow -- the 50 Hz odometer readings
+  /// then fail the gate one after another (a backward filter starting at a stop lost the
+  /// odometer on long-gps) and the forward filter lags (across-track 78 mm against 19 mm with
+  /// 0.1 on short-gps; smoothed cant 0.145 against 0.103 mm: tools/bench/accuracy).
+  double tangential_accel_m_s2 = 0.1;
   double curvature_rate_per_m2 = 0.001;      ///< dkappa (5.77), modified normal jerk
   double cant_second_derivative_rad_m2 = 1e-4;  ///< o
   double odometer_scale_rate_per_m = 0.001;  ///< nu

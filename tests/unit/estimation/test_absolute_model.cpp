@@ -234,8 +234,9 @@ TEST(AbsoluteModel, BackwardFilterStartingAtStandstillStaysOnTrack) {
     worst_kappa = std::max(worst_kappa, std::fabs(r.backward.x(kCurvature, kk)));
   }
   EXPECT_LT(worst_kappa, 0.01);  // the track's sharpest curve is 1/500 m
-  // The backward filter alone is as good as the forward one (before the fix: 2.7 m against 0.04 m).
-  EXPECT_LT(back.value(), 2.0 * fwd.value());
+  // The backward filter alone stays on the track: a few cm like the forward filter alone (which
+  // here also digests an instantaneous stop from 1.2 m/s), against 2.7 m before the fix.
+  EXPECT_LT(back.value(), 0.05) << "forward " << fwd.value();
   EXPECT_LT(sm.value(), 0.01);
 }
 
