@@ -2,14 +2,19 @@
 #include "processing/models/gps.hpp"
 
 #include <GeographicLib/Geocentric.hpp>
+#include <GeographicLib/Geoid.hpp>
 #include <GeographicLib/LocalCartesian.hpp>
 #include <GeographicLib/TransverseMercator.hpp>
 #include <GeographicLib/UTMUPS.hpp>
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <limits>
 #include <optional>
+#include <sstream>
 #include <stdexcept>
 
 namespace trolley::models {
@@ -173,5 +178,80 @@ double GeoidAlongTrack::undulation_m(double chainage_m) const {
 bool GeoidAlongTrack::inside(double chainage_m) const {
   return !l_.empty() && chainage_m >= l_.front() && chainage_m <= l_.back();
 }
+
+bool read_geoid_control_points(const std::string& path, std::vector<GeoidAlongTrack::ControlPoint>& out,
+                               std::string& error) {
+  std::ifstream f(path);
+  if (!f) return error = path + ":0: (file): cannot open", false;
+  std::vector<GeoidAlongTrack::ControlPoint> pts;
+  std::string line;
+  int lineno = 0, ic = -1, ie = -1, io = -1, ncol = 0;
+  auto split = [](const std::string& l) {
+    std::vector<std::string> v;
+    std::stringstream ss(l);
+    std::string c;
+    while (std::getline(ss, c, ',')) {
+      const auto a = c.find_first_not_of(" \t\r"), b = c.find_last_not_of(" \t\r");
+      v.push_back(a == std::string::npos ? std::string() : c.substr(a, b - a + 1));
+    }
+    return v;
+  };
+  while (std::getline(f, line)) {
+    ++lineno;
+    if (line.find_first_not_of(" \t\r") == std::string::npos || line[line.find_first_not_of(" \t")] == '#') continue;
+    const auto cells = split(line);
+    const std::string where = path + ":" + std::to_string(lineno) + ": ";
+    if (ic < 0) {
+      for (int i = 0; i < static_cast<int>(cells.size()); ++i) {
+        const auto& c = cells[static_cast<size_t>(i)];
+        if (c == "chainage_m") ic = i;
+        else if (c == "ellipsoidal_h_m") ie = i;
+        else if (c == "orthometric_h_m") io = i;
+      }
+      ncol = static_cast<int>(cells.size());
+      if (ic < 0 || ie < 0 || io < 0)
+        return error = where + "(header): needs columns chainage_m, ellipsoidal_h_m, orthometric_h_m", false;
+      continue;
+    }
+    if (static_cast<int>(cells.size()) != ncol)
+      return error = where + "(row): " + std::to_string(cells.size()) + " columns, header has " + std::to_string(ncol), false;
+    double v[3];
+    const int col[3] = {ic, ie, io};
+    const char* names[3] = {"chainage_m", "ellipsoidal_h_m", "orthometric_h_m"};
+    for (int k = 0; k < 3; ++k) {
+      const std::string& c = cells[static_cast<size_t>(col[k])];
+      const char* b = c.data();
+      const auto [ptr, ec] = std::from_chars(b, b + c.size(), v[k]);
+      if (ec != std::errc() || ptr != b + c.size() || !std::isfinite(v[k]))
+        return error = where + names[k] + ": not a number: '" + c + "'", false;
+    }
+    pts.push_back({v[0], v[1], v[2]});
+  }
+  if (pts.empty()) return error = path + ":" + std::to_string(lineno) + ": (file): no control points", false;
+  out = std::move(pts);
+  return true;
+}
+
+struct GeoidGrid::Impl {
+  std::unique_ptr<GeographicLib::Geoid> g;
+};
+
+GeoidGrid::GeoidGrid(const std::string& pgm_path) : impl_(std::make_unique<Impl>()) {
+  const std::filesystem::path p(pgm_path);
+  if (p.extension() != ".pgm") throw std::runtime_error(pgm_path + ": not a GeographicLib geoid grid (.pgm)");
+  try {
+    impl_->g = std::make_unique<GeographicLib::Geoid>(p.stem().string(), p.parent_path().string(), true, true);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(pgm_path + ": " + e.what());
+  }
+}
+GeoidGrid::~GeoidGrid() = default;
+
+double GeoidGrid::undulation_m(double lat_deg, double lon_deg) const {
+  if (!std::isfinite(lat_deg) || !std::isfinite(lon_deg)) return kNaN;
+  return (*impl_->g)(lat_deg, lon_deg);
+}
+
+std::string GeoidGrid::description() const { return impl_->g->GeoidName() + " (" + impl_->g->Description() + ")"; }
 
 }  // namespace trolley::models

@@ -109,4 +109,28 @@ class GeoidAlongTrack {
   std::vector<double> l_, n_;
 };
 
+/// Reads control points for GeoidAlongTrack from a CSV file: a header line naming the columns
+/// chainage_m, ellipsoidal_h_m, orthometric_h_m (any order, other columns ignored), then one
+/// point per line; '#' starts a comment line. On failure returns false with `error` =
+/// `file:line: column: reason`; nothing is returned partially.
+[[nodiscard]] bool read_geoid_control_points(const std::string& path, std::vector<GeoidAlongTrack::ControlPoint>& out,
+                                             std::string& error);
+
+/// Geoid undulation N(lat, lon) from a GeographicLib geoid grid (the .pgm files of
+/// geographiclib-get-geoids, e.g. egm2008-1.pgm), bicubic interpolation. N = h - H.
+class GeoidGrid {
+ public:
+  /// Opens the grid file; throws std::runtime_error with GeographicLib's message if it cannot.
+  explicit GeoidGrid(const std::string& pgm_path);
+  ~GeoidGrid();
+  GeoidGrid(const GeoidGrid&) = delete;
+  GeoidGrid& operator=(const GeoidGrid&) = delete;
+  [[nodiscard]] double undulation_m(double lat_deg, double lon_deg) const;
+  [[nodiscard]] std::string description() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
 }  // namespace trolley::models

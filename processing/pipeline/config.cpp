@@ -1,5 +1,6 @@
 #include "processing/pipeline/config.hpp"
 
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -58,6 +59,10 @@ ConfigResult parse_config(std::string_view text, std::string_view source_name) {
   r.key("gps.projection.origin_lat_deg", number(p.origin_lat_deg, -90, 90));
   r.key("gps.projection.origin_lon_deg", number(p.origin_lon_deg, -180, 180));
   r.key("gps.projection.origin_h_m", number(p.origin_h_m, -1e4, 1e5));
+  std::string geoid_source;
+  r.key("gps.geoid.source", choice(geoid_source, {"receiver", "control_points", "grid"}));
+  r.key("gps.geoid.control_points_file", string(c.geoid.control_points_file));
+  r.key("gps.geoid.grid_file", string(c.geoid.grid_file));
   auto& f = c.filter;
   r.key("filter.sigma_odometer_m", number(f.noise.odometer_m, 1e-6, 10.0));
   r.key("filter.sigma_cant_rad", number(f.noise.beta_rad, 1e-7, 1.0));
@@ -85,6 +90,28 @@ ConfigResult parse_config(std::string_view text, std::string_view source_name) {
     p.kind = kind == "utm" ? models::ProjectionSpec::Kind::Utm
              : kind == "local" ? models::ProjectionSpec::Kind::LocalCartesian
                                : models::ProjectionSpec::Kind::TransverseMercator;
+  }
+  {
+    // Files named in the configuration are relative to its folder.
+    const std::filesystem::path base = std::filesystem::path(std::string(source_name)).parent_path();
+    auto resolve = [&](std::string& file) {
+      if (!file.empty() && std::filesystem::path(file).is_relative()) file = (base / file).string();
+    };
+    resolve(c.geoid.control_points_file);
+    resolve(c.geoid.grid_file);
+    auto& g = c.geoid;
+    if (geoid_source == "control_points") {
+      g.source = GeoidSpec::Source::ControlPoints;
+      if (g.control_points_file.empty())
+        return out.error = std::string(source_name) + ":0: gps.geoid.control_points_file: required for source = \"control_points\"", out;
+      std::string why;
+      if (!models::read_geoid_control_points(g.control_points_file, g.control_points, why))
+        return out.error = std::string(source_name) + ":0: gps.geoid.control_points_file: " + why, out;
+    } else if (geoid_source == "grid") {
+      g.source = GeoidSpec::Source::Grid;
+      if (g.grid_file.empty())
+        return out.error = std::string(source_name) + ":0: gps.geoid.grid_file: required for source = \"grid\"", out;
+    }
   }
   if (c.prefilter_order >= 2 * c.prefilter_half_width + 1) {
     out.error = std::string(source_name) + ":0: prefilter.order: must be below 2 * half_width + 1";

@@ -3,6 +3,7 @@
 // default). Defaults are the thesis's values (Tables 6-2, 6-3 and chapter 5.3).
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "processing/estimation/absolute_model.hpp"
 #include "processing/estimation/wrong_fix.hpp"
@@ -12,6 +13,19 @@
 #include "processing/models/odometer.hpp"
 
 namespace trolley::pipeline {
+
+/// [gps.geoid]: where orthometric heights H come from (5.3.2). Receiver: the GGA altitude above
+/// the receiver's own geoid model (as recorded). ControlPoints: H = h - N(chainage), N
+/// interpolated linearly between points with ellipsoidal and orthometric heights, held constant
+/// beyond them (epochs outside are counted in the summary). Grid: H = h - N(lat, lon) from a
+/// GeographicLib geoid grid file. h = GGA altitude + geoid separation, or PTNL EHT.
+struct GeoidSpec {
+  enum class Source { Receiver, ControlPoints, Grid };
+  Source source = Source::Receiver;
+  std::string control_points_file;  ///< resolved against the configuration file's folder
+  std::vector<models::GeoidAlongTrack::ControlPoint> control_points;  ///< read at configuration time
+  std::string grid_file;            ///< .pgm, resolved against the configuration file's folder
+};
 
 struct ProcessingConfig {
   filters::MadParams mad;                  ///< [blunders] (5.2)-(5.4)
@@ -40,6 +54,7 @@ struct ProcessingConfig {
   estimation::WrongFixParams wrong_fix;    ///< [gps] wrong_fix_*: wrong RTK fixes from smoothed residuals
   bool projection_from_run = true;         ///< [gps.projection] unset: the run manifest's projection
   models::ProjectionSpec projection;       ///< [gps.projection]
+  GeoidSpec geoid;                         ///< [gps.geoid]
   estimation::AbsoluteModelParams filter;  ///< [filter] Tables 6-2, 6-3, gating, holds
   int iterations = 2;                      ///< [filter] passes; >1 relinearises about the last smoothed solution
   double resample_step_m = 0.25;           ///< [products] track.csv spacing

@@ -249,10 +249,23 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
   } catch (const std::exception& e) {
     return error = std::string("gps.projection: ") + e.what(), false;
   }
+  // Orthometric heights (5.3.2): the receiver's, h - N(lat, lon) from a geoid grid, or h with
+  // N(chainage) from control points subtracted per pass below (chainage needs the odometer).
+  using GeoidSource = GeoidSpec::Source;
+  std::unique_ptr<models::GeoidGrid> geoid_grid;
+  if (cfg.geoid.source == GeoidSource::Grid) {
+    try {
+      geoid_grid = std::make_unique<models::GeoidGrid>(cfg.geoid.grid_file);
+    } catch (const std::exception& e) {
+      return error = std::string("gps.geoid.grid_file: ") + e.what(), false;
+    }
+  }
+  const models::GeoidAlongTrack geoid_points(cfg.geoid.control_points);
+  size_t geoid_missing_h = 0, geoid_outside = 0;
   struct GpsObs {
     GpsTime t;
     double u;
-    Eigen::Vector3d sensor;  // E, N, H of the antenna
+    Eigen::Vector3d sensor;  // E, N, H of the antenna (H ellipsoidal until the pass applies N(chainage))
     models::GpsSigma sigma;
     int quality;
   };
@@ -261,7 +274,12 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
   for (const auto& e : run.gnss) {
     models::GpsSolution sol = models::solution_from_gga_quality(e.quality);
     Eigen::Vector3d p(kNaN, kNaN, kNaN);
-    const double H = std::isfinite(e.alt_msl_m) ? e.alt_msl_m : e.h_ellipsoid_m;
+    double H = std::isfinite(e.alt_msl_m) ? e.alt_msl_m : e.h_ellipsoid_m;
+    if (cfg.geoid.source != GeoidSource::Receiver) {
+      H = e.h_ellipsoid_m;
+      if (!std::isfinite(H)) ++geoid_missing_h;  // no geoid separation / EHT from this receiver
+      else if (geoid_grid) H -= geoid_grid->undulation_m(e.lat_deg, e.lon_deg);
+    }
     if (cfg.use_pjk_grid && std::isfinite(e.grid_east_m)) {
       p = {e.grid_east_m, e.grid_north_m, H};
     } else if (std::isfinite(e.lat_deg) && std::isfinite(H)) {
@@ -388,6 +406,20 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
     const Eigen::Index ng = static_cast<Eigen::Index>(gsel.size());
     VectorXd u_g(ng);
     for (Eigen::Index k = 0; k < ng; ++k) u_g[k] = gps[gsel[static_cast<size_t>(k)]].u;
+    // Antenna heights of this pass; with control points, h - N at the odometer's chainage.
+    VectorXd sensor_H(ng);
+    for (Eigen::Index k = 0; k < ng; ++k) sensor_H[k] = gps[gsel[static_cast<size_t>(k)]].sensor.z();
+    if (cfg.geoid.source == GeoidSource::ControlPoints) {
+      const VectorXd chain_g = filters::sync_local_poly(A.u, A.path_m, u_g, sp);
+      for (Eigen::Index k = 0; k < ng; ++k) {
+        if (!std::isfinite(chain_g[k])) {
+          sensor_H[k] = kNaN;  // no chainage, no undulation: the fix is not used
+          continue;
+        }
+        geoid_outside += geoid_points.inside(chain_g[k]) ? 0 : 1;
+        sensor_H[k] -= geoid_points.undulation_m(chain_g[k]);
+      }
+    }
 
     // Epoch list: ADC epochs and GPS epochs merged by time. Kept identical across iterations so
     // that a smoothed solution can serve as the next linearisation reference.
@@ -438,9 +470,9 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
         const auto& g = gps[gsel[static_cast<size_t>(k)]];
         const auto att = models::attitude_from_inclinations(alpha_g[k], roll_g[k]);
         const double az_body = wrap_pi(tau_gps[k] + (dir < 0 ? kPi : 0.0));
-        Eigen::Vector3d c = g.sensor;
+        Eigen::Vector3d c(g.sensor.x(), g.sensor.y(), sensor_H[k]);
         if (std::isfinite(att.roll_rad) && std::isfinite(att.pitch_rad) && std::isfinite(az_body) && std::isfinite(cy_g[k])) {
-          c = models::reduce_to_centre_line(g.sensor, models::R_body_to_grid(att.roll_rad, att.pitch_rad, az_body),
+          c = models::reduce_to_centre_line(c, models::R_body_to_grid(att.roll_rad, att.pitch_rad, az_body),
                                             Eigen::Vector3d(0, cy_g[k], 0), antenna);
         } else {
           c.setConstant(kNaN);
@@ -704,6 +736,17 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
   out.summary["odometer_samples"] = odo.t_host.size();
   out.summary["gps_epochs"] = run.gnss.size();
   out.summary["gps_epochs_used"] = gps_used_total;
+  {
+    const char* src = cfg.geoid.source == GeoidSource::Grid ? "grid"
+                      : cfg.geoid.source == GeoidSource::ControlPoints ? "control_points" : "receiver";
+    nlohmann::json gj = {{"source", src}, {"epochs_without_ellipsoidal_height", geoid_missing_h}};
+    if (geoid_grid) gj["grid"] = geoid_grid->description();
+    if (cfg.geoid.source == GeoidSource::ControlPoints) {
+      gj["control_points"] = geoid_points.size();
+      gj["epochs_outside_control_points"] = geoid_outside;  // N held at the nearest end point
+    }
+    out.summary["geoid"] = gj;
+  }
   // Fixes excluded as suspected wrong fixes (estimation/wrong_fix.hpp), with their stretches.
   out.summary["gps_wrong_fix"] = {{"enabled", cfg.wrong_fix.enabled}, {"epochs", wrong_fix_total},
                                   {"stretches", wrong_fix_stretches}};

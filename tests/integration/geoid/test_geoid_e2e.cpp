@@ -1,0 +1,178 @@
+// [gps.geoid] end to end: heights from control points (N interpolated along chainage) and from a
+// GeographicLib geoid grid, checked against the receiver's heights of the same run; configuration
+// errors. The simulator's receiver reports orthometric heights with a constant geoid separation
+// of 47.5 m (config/scenarios/README.md, gps.geoid_separation_m), so h = H_receiver + 47.5 and a
+// geoid N gives H = H_receiver + 47.5 - N: the products must shift by exactly that.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+
+#include "processing/products/table.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr double kSimSeparation_m = 47.5;
+
+std::string build_dir() {
+  const char* b = std::getenv("TROLLEY_BUILD_DIR");
+  return b ? b : "build";
+}
+std::string sim() { return build_dir() + "/tools/trolley-sim/trolley-sim"; }
+std::string proc() { return build_dir() + "/processing/trolley-process/trolley-process"; }
+
+struct Result {
+  int code;
+  std::string out;
+};
+Result sh(const std::string& cmd) {
+  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
+  std::string out;
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
+  const int st = pclose(p);
+  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+}
+
+fs::path dir() {
+  static const fs::path d = [] {
+    auto p = fs::temp_directory_path() / ("trolley-geoid-e2e-" + std::to_string(::getpid()));
+    fs::remove_all(p);
+    fs::create_directories(p);
+    return p;
+  }();
+  return d;
+}
+
+void write(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
+
+// One simulated run and its receiver-height products, shared by the tests.
+struct Fixture {
+  fs::path run = dir() / "run", base = dir() / "base";
+  Result sim_res, res;
+  Fixture() {
+    sim_res = sh(sim() + " log config/scenarios/short-gps.toml -o " + run.string());
+    res = sh(proc() + " run " + run.string() + " -o " + base.string() + " --quiet");
+  }
+};
+Fixture& fixture() {
+  static Fixture f;
+  return f;
+}
+
+Result process_with(const std::string& name, const std::string& config_text) {
+  const fs::path cfg = dir() / (name + ".toml");
+  write(cfg, config_text);
+  return sh(proc() + " run " + fixture().run.string() + " -o " + (dir() / name).string() + " --quiet --config " +
+            cfg.string());
+}
+
+std::optional<trolley::products::Table> epochs(const fs::path& out) {
+  std::string err;
+  auto t = trolley::products::read_csv((out / "epochs.csv").string(), err);
+  EXPECT_TRUE(t.has_value()) << err;
+  return t;
+}
+
+nlohmann::json summary(const fs::path& out) {
+  std::ifstream f(out / "summary.json");
+  return nlohmann::json::parse(f, nullptr, false);
+}
+
+TEST(GeoidE2E, ControlPointsShiftHeightsByTheUndulationAlongChainage) {
+  auto& f = fixture();
+  ASSERT_EQ(f.sim_res.code, 0) << f.sim_res.out;
+  ASSERT_EQ(f.res.code, 0) << f.res.out;
+  // N = 47.5 + 0.2 m * chainage / 300 m (a steep geoid, to be seen well above the noise), points
+  // beyond both ends of the run;
+  // the file's columns in another order, a comment and an extra column.
+  write(dir() / "points.csv",
+        "# levelled benchmarks\nname,orthometric_h_m,chainage_m,ellipsoidal_h_m\nA,540.000,-30,587.480\nB,541.000,330,588.720\n");
+  const Result r = process_with("cp", "[gps.geoid]\nsource = \"control_points\"\ncontrol_points_file = \"points.csv\"\n");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto a = epochs(f.base), b = epochs(dir() / "cp");
+  ASSERT_TRUE(a && b);
+  ASSERT_EQ(a->rows(), b->rows());
+  double worst = 0, mean_shift = 0;
+  for (size_t k = 0; k < a->rows(); ++k) {
+    const double ch = a->col("chainage_m")[k];
+    const double N = 47.5 + 0.2 * ch / 300.0;
+    const double expected = kSimSeparation_m - N;  // H_cp - H_receiver
+    const double d = (b->col("H_m")[k] - a->col("H_m")[k]) - expected;
+    worst = std::max(worst, std::fabs(d));
+    mean_shift += b->col("H_m")[k] - a->col("H_m")[k];
+  }
+  mean_shift /= static_cast<double>(a->rows());
+  // The ramp enters the filter as a gradient change of 0.67 mrad; the smoother passes a linear
+  // ramp through almost unchanged: 2 mm covers its start-up at the pass ends.
+  EXPECT_LT(worst, 0.002) << "mean shift " << mean_shift;
+  EXPECT_LT(mean_shift, -0.01);  // really shifted (by -0.03 to -0.17 m along the run)
+  const auto s = summary(dir() / "cp");
+  EXPECT_EQ(s["geoid"]["source"], "control_points");
+  EXPECT_EQ(s["geoid"]["control_points"], 2);
+  EXPECT_EQ(s["geoid"]["epochs_outside_control_points"], 0);
+}
+
+// A GeographicLib geoid grid (.pgm, "P5" 16-bit big endian, rows from 90 N to 90 S, columns
+// from 0 E eastwards, N = Offset + Scale * value): 1 degree, a constant 47.60 m.
+void write_constant_pgm(const fs::path& p, double N_m) {
+  const int w = 360, h = 181;
+  const double offset = 0.0, scale = 0.001;
+  std::ofstream f(p, std::ios::binary);
+  f << "P5\n# Description constant test geoid\n# Offset " << offset << "\n# Scale " << scale << "\n"
+    << w << " " << h << "\n65535\n";
+  const auto v = static_cast<uint16_t>(std::lround((N_m - offset) / scale));
+  for (int i = 0; i < w * h; ++i) {
+    const char be[2] = {static_cast<char>(v >> 8), static_cast<char>(v & 0xff)};
+    f.write(be, 2);
+  }
+}
+
+TEST(GeoidE2E, GridFileGivesEllipsoidalMinusUndulation) {
+  auto& f = fixture();
+  ASSERT_EQ(f.res.code, 0) << f.res.out;
+  write_constant_pgm(dir() / "const47p6.pgm", 47.60);
+  const Result r = process_with("grid", "[gps.geoid]\nsource = \"grid\"\ngrid_file = \"const47p6.pgm\"\n");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto a = epochs(f.base), b = epochs(dir() / "grid");
+  ASSERT_TRUE(a && b);
+  ASSERT_EQ(a->rows(), b->rows());
+  double worst = 0;
+  for (size_t k = 0; k < a->rows(); ++k)
+    worst = std::max(worst, std::fabs((b->col("H_m")[k] - a->col("H_m")[k]) - (kSimSeparation_m - 47.60)));
+  EXPECT_LT(worst, 1e-4);  // a constant shift passes the linear smoother exactly (rounding)
+  EXPECT_EQ(summary(dir() / "grid")["geoid"]["source"], "grid");
+}
+
+TEST(GeoidE2E, ConfigurationErrorsNameTheKeyAndTheFileLine) {
+  auto& f = fixture();
+  ASSERT_EQ(f.sim_res.code, 0);
+  Result r = process_with("e1", "[gps.geoid]\nsource = \"control_points\"\n");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.out.find("gps.geoid.control_points_file: required"), std::string::npos) << r.out;
+  write(dir() / "bad.csv", "chainage_m,ellipsoidal_h_m,orthometric_h_m\n0,587.5,540\n100,58x.6,540.1\n");
+  r = process_with("e2", "[gps.geoid]\nsource = \"control_points\"\ncontrol_points_file = \"bad.csv\"\n");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.out.find((dir() / "bad.csv").string() + ":3: ellipsoidal_h_m: not a number"), std::string::npos) << r.out;
+  r = process_with("e3", "[gps.geoid]\nsource = \"grid\"\ngrid_file = \"missing.pgm\"\n");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.out.find("gps.geoid.grid_file"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(dir() / "e3" / "epochs.csv"));
+  r = process_with("e4", "[gps.geoid]\nsource = \"egm\"\n");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.out.find("gps.geoid.source"), std::string::npos) << r.out;
+}
+
+}  // namespace
