@@ -1,6 +1,7 @@
 #include "processing/pipeline/process.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <map>
 #include <numeric>
@@ -309,6 +310,21 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
   estimation::FilterStats total_stats;
   size_t gps_used_total = 0;
   size_t wrong_fix_total = 0;
+  // Residual statistics over all passes: count, mean, RMS per quantity.
+  struct ResidualStats {
+    std::map<std::string, std::array<double, 3>> acc;  // n, sum, sum of squares
+    void add(const std::string& k, double v) {
+      if (!std::isfinite(v)) return;
+      auto& a = acc[k];
+      a[0] += 1, a[1] += v, a[2] += v * v;
+    }
+    nlohmann::json json() const {
+      nlohmann::json j = nlohmann::json::object();
+      for (const auto& [k, a] : acc)
+        j[k] = {{"count", static_cast<uint64_t>(a[0])}, {"mean", a[1] / a[0]}, {"rms", std::sqrt(a[2] / a[0])}};
+      return j;
+    }
+  } resid;
   nlohmann::json wrong_fix_stretches = nlohmann::json::array();
   const double base_mm = cal.cant_base_mm;
   int pass_no = 0;
@@ -576,6 +592,36 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
       }
     }
 
+    // ---- residuals of the observations against the final smoothed solution ----------------------
+    // GPS split into along / across the smoothed azimuth; the filter's own innovations are in the
+    // forward/backward statistics. Only observations the forward filter used are counted.
+    for (size_t s = 0; s < slots.size(); ++s) {
+      const auto& o = obs[s];
+      const auto c = static_cast<Eigen::Index>(s);
+      const auto x = [&](int st) { return res.smoothed.x(st, c); };
+      const uint8_t used = res.forward_used[s];
+      // mm figures of RTK fixed solutions only (a float fix's decimetres would swamp them).
+      const bool fixed = slots[s].is_gps && gps[gsel[static_cast<size_t>(slots[s].k)]].quality == 4;
+      if (used & estimation::kObsPosition) {
+        const double dE = o.E_m - x(estimation::kEasting), dN = o.N_m - x(estimation::kNorthing);
+        const double tau = x(estimation::kAzimuth);
+        if (fixed) {
+          resid.add("gps_fixed_along_mm", 1e3 * (dE * std::sin(tau) + dN * std::cos(tau)));
+          resid.add("gps_fixed_across_mm", 1e3 * (dE * std::cos(tau) - dN * std::sin(tau)));
+        }
+        resid.add("gps_horizontal_normalised", dE / std::sqrt(o.var_E_m2));
+        resid.add("gps_horizontal_normalised", dN / std::sqrt(o.var_N_m2));
+      }
+      if (used & estimation::kObsHeight) {
+        if (fixed) resid.add("gps_fixed_height_mm", 1e3 * (o.H_m - x(estimation::kHeight)));
+        resid.add("gps_height_normalised", (o.H_m - x(estimation::kHeight)) / std::sqrt(o.var_H_m2));
+      }
+      if (used & estimation::kObsCant) resid.add("cant_mm", base_mm * (o.beta_rad - x(estimation::kCantAngle)));
+      if (used & estimation::kObsGauge) resid.add("gauge_mm", 1e3 * (o.gauge_m - x(estimation::kGauge)));
+      if (used & estimation::kObsGradient)
+        resid.add("gradient_mrad", 1e3 * (o.alpha_rad - (x(estimation::kGradient) - x(estimation::kGradientOffset))));
+    }
+
     // ---- products of this pass -------------------------------------------------------------------
     auto emit = [&](products::Table& T, const estimation::Estimates& est) {
       const size_t first_row = T.rows();
@@ -736,6 +782,9 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
   out.summary["odometer_samples"] = odo.t_host.size();
   out.summary["gps_epochs"] = run.gnss.size();
   out.summary["gps_epochs_used"] = gps_used_total;
+  // Observation minus smoothed solution (units in the names; *_normalised: divided by the
+  // observation's sigma, so an RMS near or below 1 means the weights fit the data).
+  out.summary["residuals_smoothed"] = resid.json();
   {
     const char* src = cfg.geoid.source == GeoidSource::Grid ? "grid"
                       : cfg.geoid.source == GeoidSource::ControlPoints ? "control_points" : "receiver";
