@@ -15,6 +15,7 @@
 // gets NaN.
 #include <Eigen/Core>
 
+#include <cmath>
 #include <cstdint>
 #include <span>
 
@@ -46,5 +47,26 @@ struct SyncPolyParams {
 [[nodiscard]] Eigen::VectorXd sync_local_poly(const Eigen::VectorXd& t_samples, const Eigen::VectorXd& y,
                                               const Eigen::VectorXd& t_epochs, const SyncPolyParams& params,
                                               std::span<const uint8_t> valid = {});
+
+/// Which case of 5.3.4 applies: true when the samples are equidistant (every |t_i - (t_0 + i dt)|
+/// <= grid_tolerance * dt, dt their mean interval) and every epoch inside their span coincides
+/// with a sample within match_tolerance_s -- an ADC triggered by the PPS pulse. A polled ADC
+/// (host-timed Modbus reads) jitters by milliseconds and is not on the grid.
+[[nodiscard]] inline bool samples_on_epoch_grid(const Eigen::VectorXd& t_samples, const Eigen::VectorXd& t_epochs,
+                                                double match_tolerance_s, double grid_tolerance = 0.01) {
+  const Eigen::Index n = t_samples.size();
+  if (n < 2) return false;
+  const double t0 = t_samples(0), dt = (t_samples(n - 1) - t0) / static_cast<double>(n - 1);
+  if (!(dt > 0.0)) return false;
+  for (Eigen::Index i = 0; i < n; ++i)
+    if (!(std::abs(t_samples(i) - (t0 + static_cast<double>(i) * dt)) <= grid_tolerance * dt)) return false;
+  for (Eigen::Index e = 0; e < t_epochs.size(); ++e) {
+    const double te = t_epochs(e);
+    if (!(te >= t0 && te <= t_samples(n - 1))) continue;
+    const double k = std::round((te - t0) / dt);
+    if (!(std::abs(t_samples(static_cast<Eigen::Index>(k)) - te) <= match_tolerance_s)) return false;
+  }
+  return true;
+}
 
 }  // namespace trolley::filters

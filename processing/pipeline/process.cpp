@@ -310,6 +310,7 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
   estimation::FilterStats total_stats;
   size_t gps_used_total = 0;
   size_t wrong_fix_total = 0;
+  std::vector<std::string> sync_methods;  // per pass: which case of 5.3.4 applied
   // Residual statistics over all passes: count, mean, RMS per quantity.
   struct ResidualStats {
     std::map<std::string, std::array<double, 3>> acc;  // n, sum, sum of squares
@@ -471,6 +472,12 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
     for (size_t s = 0; s < slots.size(); ++s)
       if (slots[s].is_gps) gps_slot[static_cast<size_t>(slots[s].k)] = s;
     const int n_iter = std::max(1, cfg.iterations);
+    filters::SyncConvolveParams sc;
+    // The channels are pre-filtered already: m = 1, p = 2 is the quadratic through three samples,
+    // i.e. the coinciding sample itself.
+    sc.filter = {1, 2, filters::Derivative::Value};
+    const bool pps_grid = filters::samples_on_epoch_grid(A.u, u_g, sc.match_tolerance_s);
+    sync_methods.push_back(pps_grid ? "convolution (5.18): ADC on the PPS grid" : "local cubic polynomials (5.3.4)");
     for (int iter = 0; iter < n_iter; ++iter) {
       // Cant reading without the centripetal acceleration of the previous solution's curvature.
       for (Eigen::Index i = 0; i < n; ++i) {
@@ -478,9 +485,15 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
         beta_obs[i] = (cfg.correct_centripetal && iter > 0) ? A.beta_body[i] - ay / models::kGravity_m_s2 : A.beta_body[i];
       }
       // Attitude and centre-line offset at the GPS epochs (5.3.4), reduction (5.19).
-      const VectorXd roll_g = filters::sync_local_poly(A.u, beta_obs, u_g, sp);
-      const VectorXd alpha_g = filters::sync_local_poly(A.u, A.alpha_body, u_g, sp);
-      const VectorXd cy_g = filters::sync_local_poly(A.u, A.centre_y_m, u_g, sp);
+      // PPS-triggered ADC: the channels, already smoothed by the symmetric polynomial FIR
+      // ((5.5)-(5.16), the alpha of (5.18)), are taken at the sample coinciding with each epoch;
+      // otherwise cubic local polynomials interpolate between the polled samples.
+      auto sync = [&](const VectorXd& y) {
+        return pps_grid ? filters::sync_convolve(A.u, y, u_g, sc) : filters::sync_local_poly(A.u, y, u_g, sp);
+      };
+      const VectorXd roll_g = sync(beta_obs);
+      const VectorXd alpha_g = sync(A.alpha_body);
+      const VectorXd cy_g = sync(A.centre_y_m);
       const Eigen::Vector3d antenna(cal.antenna_body_m[0], cal.antenna_body_m[1], cal.antenna_body_m[2]);
       for (Eigen::Index k = 0; k < ng; ++k) {
         const auto& g = gps[gsel[static_cast<size_t>(k)]];
@@ -757,7 +770,7 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
     for (int b = 0; b < 6; ++b) total_stats.used[b] += fs.used[b], total_stats.rejected[b] += fs.rejected[b], total_stats.forced[b] += fs.forced[b];
     size_t bridged = 0;
     for (Eigen::Index c = 0; c < res.position_gap_s.size(); ++c) bridged += res.position_gap_s[c] > 2.0;
-    pass_summary.push_back({{"pass", pass_no}, {"direction", dir > 0 ? "along" : "against"},
+    pass_summary.push_back({{"pass", pass_no}, {"direction", dir > 0 ? "along" : "against"}, {"synchronisation", sync_methods.back()},
                             {"start_chainage_m", pass.start_m}, {"end_chainage_m", pass.end_m},
                             {"start_t_gps_s", (t0 + Duration::from_seconds(ua)).seconds()},
                             {"duration_s", ub - ua}, {"epochs", slots.size()}, {"gps_epochs", ng},

@@ -41,7 +41,9 @@ struct Interp {
   // Index a with t[a] <= x < t[a+1] and weight, for monotonically increasing queries mostly.
   bool at(double x, size_t& a, double& w) {
     if (t.empty() || x < t.front() || x > t.back()) return false;
-    if (i >= t.size() - 1 || t[i] > x) i = static_cast<size_t>(std::upper_bound(t.begin(), t.end(), x) - t.begin()) - 1;
+    // Far off (a fresh Interp, a query far ahead): binary search; near: walk.
+    if (i >= t.size() - 1 || t[i] > x || (i + 8 < t.size() && t[i + 8] <= x))
+      i = static_cast<size_t>(std::upper_bound(t.begin(), t.end(), x) - t.begin()) - 1;
     while (i + 1 < t.size() - 1 && t[i + 1] <= x) ++i;
     a = std::min(i, t.size() - 2);
     w = (x - t[a]) / (t[a + 1] - t[a]);

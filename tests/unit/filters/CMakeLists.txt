@@ -1,1 +1,2 @@
 trolley_test(test_filters SOURCES test_filters.cpp DEPS trolley::filters)
+trolley_test(test_sync_grid SOURCES test_sync_grid.cpp DEPS trolley::filters)
