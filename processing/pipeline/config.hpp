@@ -44,7 +44,8 @@ struct ProcessingConfig {
   /// local quadratic over +-this chainage (0 = epoch by epoch); see process.cpp.
   double curvature_half_window_m = 20.0;
   /// [models] odometer_curvature: the centripetal term's curvature from the two odometer wheels
-  /// (d(l_left - l_right)/dl / gauge), its bias from the GPS curvature over +-bias window.
+  /// (d(l_left - l_right)/dl / gauge), its bias from the GPS curvature (running median over
+  /// +-bias window).
   bool odometer_curvature = true;
   double odometer_curvature_bias_window_m = 50.0;  ///< [models] odometer_curvature_bias_window_m
   bool correct_translatory = true;         ///< [models] (4.31) on the gradient

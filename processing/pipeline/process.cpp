@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <numeric>
 
@@ -26,6 +27,7 @@ using Eigen::VectorXd;
 using estimation::StateVector;
 constexpr double kPi = 3.14159265358979323846;
 const double kNaN = std::nan("");
+constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // To (-pi, pi]. Not a subtraction loop: a diverged azimuth (1e6 rad) must not cost seconds.
 double wrap_pi(double a) {
@@ -65,6 +67,45 @@ VectorXd local_poly_strided(const VectorXd& u, const VectorXd& x, double half_wi
     }
     const double w = static_cast<double>(i - a) / static_cast<double>(stride);
     y[i] = ys[j] + w * (ys[j + 1] - ys[j]);
+  }
+  return y;
+}
+
+// Running median of x over +-half_window of the non-decreasing abscissa u, robust to stretches of
+// outliers shorter than the half window: x is averaged in 1-unit bins first, the median is taken
+// over the bin means and interpolated linearly back to the samples. NaN where no bin has data.
+VectorXd running_median(const VectorXd& u, const VectorXd& x, double half_window) {
+  const Eigen::Index n = std::min(u.size(), x.size());
+  VectorXd y = VectorXd::Constant(n, kNaN);
+  double lo = kInf, hi = -kInf;
+  for (Eigen::Index i = 0; i < n; ++i)
+    if (std::isfinite(u[i]) && std::isfinite(x[i])) lo = std::min(lo, u[i]), hi = std::max(hi, u[i]);
+  if (!(hi >= lo)) return y;
+  const auto nb = static_cast<size_t>(std::floor(hi - lo)) + 1;
+  std::vector<double> sum(nb, 0.0), cnt(nb, 0.0);
+  for (Eigen::Index i = 0; i < n; ++i)
+    if (std::isfinite(u[i]) && std::isfinite(x[i])) {
+      const auto b = std::min(nb - 1, static_cast<size_t>(u[i] - lo));
+      sum[b] += x[i], cnt[b] += 1.0;
+    }
+  std::vector<double> med(nb, kNaN), window;
+  const auto hw = static_cast<size_t>(std::max(0.0, std::round(half_window)));
+  for (size_t b = 0; b < nb; ++b) {
+    window.clear();
+    for (size_t c = b > hw ? b - hw : 0; c <= std::min(nb - 1, b + hw); ++c)
+      if (cnt[c] > 0) window.push_back(sum[c] / cnt[c]);
+    if (window.empty()) continue;
+    const auto mid = window.begin() + static_cast<std::ptrdiff_t>(window.size() / 2);
+    std::nth_element(window.begin(), mid, window.end());
+    med[b] = *mid;
+  }
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (!std::isfinite(u[i])) continue;
+    const double f = std::clamp(u[i] - lo - 0.5, 0.0, static_cast<double>(nb - 1));
+    const auto a = static_cast<size_t>(f);
+    const size_t b = std::min(a + 1, nb - 1);
+    const double w = f - static_cast<double>(a);
+    y[i] = std::isfinite(med[a]) && std::isfinite(med[b]) ? med[a] + w * (med[b] - med[a]) : std::isfinite(med[a]) ? med[a] : med[b];
   }
   return y;
 }
@@ -591,12 +632,15 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
         if (cfg.odometer_curvature) {
           // Better still, the two wheels' curvature (exact in shape, no GPS noise), its slowly
           // varying bias (wheel dirt: a relative radius change eps reads as eps / b) taken from
-          // the GPS curvature over +-odometer_curvature_bias_window_m; where the two disagree by
+          // the GPS curvature as a running median over +-odometer_curvature_bias_window_m (a
+          // median: a wrong fix or a float stretch bends the GPS curvature by 3e-4 /m for tens of
+          // metres, which a local line fit carried into the bias -- the corrected wheel curvature
+          // was then 2.4e-4 /m RMS off the truth instead of 5e-5); where the two disagree by
           // more than 2e-3 /m (a wheel slip: 0.1 m on one wheel makes 0.03 /m over the 2 m slope
           // window) the GPS one is kept.
           const double bw = cfg.odometer_curvature_bias_window_m;
           const VectorXd diff = kappa_adc - kappa_odo;
-          const VectorXd bias = local_poly_strided(ch, diff, bw, 1, filters::Derivative::Value, stride);
+          const VectorXd bias = running_median(ch, diff, bw);
           for (Eigen::Index i = 0; i < n; ++i) {
             const double k = kappa_odo[i] + bias[i];
             if (std::isfinite(k) && std::abs(k - kappa_adc[i]) < 2e-3) kappa_adc[i] = k;
