@@ -199,7 +199,7 @@ void joseph_scalar(StateVector& x, StateMatrix& P, const int* idx, const double*
 }
 
 struct GateState {
-  int consecutive[6] = {};
+  int consecutive[kObservationGroups] = {};
 };
 
 enum class Verdict { Use, Reject, Force };
@@ -350,6 +350,12 @@ void update_epoch(UpdateContext& c, const EpochObservations& o, StateVector& x, 
     const double h[1] = {1.0};
     const double sg = o.sigma_gauge_m > 0 ? o.sigma_gauge_m : p.noise.gauge_m;
     scalar_group(c, x, P, kObsGauge, idx, h, 1, o.gauge_m - x(kGauge), sg, used, rejected);
+  }
+  if (o.mask & kObsCurvature) {  // wheel curvature (see kObsCurvature)
+    const int idx[1] = {kCurvature};
+    const double h[1] = {1.0};
+    const double sg = o.sigma_kappa_per_m > 0 ? o.sigma_kappa_per_m : p.noise.curvature_per_m;
+    scalar_group(c, x, P, kObsCurvature, idx, h, 1, o.kappa_per_m - x(kCurvature), sg, used, rejected);
   }
   if (o.mask & kObsGradient) {  // (5.71)
     const int idx[2] = {kGradient, kGradientOffset};

@@ -104,7 +104,11 @@ enum ObservationBits : uint8_t {
   kObsCant = 1 << 3,       ///< beta from the cross inclinometer (5.68)
   kObsGauge = 1 << 4,      ///< track gauge (5.69)
   kObsGradient = 1 << 5,   ///< alpha reading of the long inclinometer (5.71)
+  /// kappa from the two measuring wheels (d(l_left - l_right)/dl / gauge, bias removed): not in
+  /// the thesis's model; the plan shape without GPS noise, which a wrong RTK fix contradicts.
+  kObsCurvature = 1 << 6,
 };
+inline constexpr int kObservationGroups = 7;
 
 /// Everything observed at one filter epoch (synchronised, reduced, corrected). Fields whose bit
 /// is not set in `mask` are ignored. A sigma of 0 means the default of MeasurementNoise.
@@ -118,7 +122,8 @@ struct EpochObservations {
   double beta_rad = 0;
   double gauge_m = 0;
   double alpha_rad = 0;
-  double sigma_odometer_m = 0, sigma_beta_rad = 0, sigma_gauge_m = 0, sigma_alpha_rad = 0;
+  double kappa_per_m = 0;  ///< curvature in the direction of motion (kObsCurvature)
+  double sigma_odometer_m = 0, sigma_beta_rad = 0, sigma_gauge_m = 0, sigma_alpha_rad = 0, sigma_kappa_per_m = 0;
 };
 
 /// Table 6-2 (non-GPS rows). GPS sigmas come with each epoch (models::gps_sigma).
@@ -127,6 +132,11 @@ struct MeasurementNoise {
   double beta_rad = 1.0e-3;
   double gauge_m = 0.5e-3;
   double gradient_rad = 5.0e-3;
+  /// Wheel curvature (kObsCurvature), per observation at the pipeline's 50 Hz: the wheels' slope
+  /// over +-2 m after bias removal is within ~5e-5 /m of the truth (short-gps), but neighbouring
+  /// epochs share their windows; 2e-4 at 50 Hz weighs them about as one 3e-5 reading per second
+  /// (tools/bench/accuracy: across-track 3.0 mm against 3.4 / 4.7 mm with 3e-4 / 1e-4).
+  double curvature_per_m = 2.0e-4;
 };
 
 /// Table 6-3: standard deviations of the disturbance vector w (5.75) per reference interval.
@@ -216,9 +226,9 @@ struct Estimates {
 /// Counts per observation group (index = bit position of ObservationBits).
 struct FilterStats {
   std::size_t epochs = 0;
-  std::size_t used[6] = {};
-  std::size_t rejected[6] = {};  ///< gated out
-  std::size_t forced[6] = {};    ///< accepted by the reset rule despite the gate
+  std::size_t used[kObservationGroups] = {};
+  std::size_t rejected[kObservationGroups] = {};  ///< gated out
+  std::size_t forced[kObservationGroups] = {};    ///< accepted by the reset rule despite the gate
   [[nodiscard]] std::size_t total_rejected() const;
 };
 

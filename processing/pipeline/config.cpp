@@ -27,6 +27,8 @@ ConfigResult parse_config(std::string_view text, std::string_view source_name) {
   r.key("models.curvature_half_window_m", number(c.curvature_half_window_m, 0.0, 1000.0));
   r.key("models.odometer_curvature", boolean(c.odometer_curvature));
   r.key("models.odometer_curvature_bias_window_m", number(c.odometer_curvature_bias_window_m, 1.0, 10000.0));
+  r.key("models.odometer_curvature_observation", boolean(c.odometer_curvature_observation));
+  r.key("models.odometer_curvature_spacing_m", number(c.odometer_curvature_spacing_m, 0.0, 1000.0));
   std::string rail = "left";
   r.key("products.reference_rail", choice(rail, {"left", "right"}));
   r.key("products.resample_step_m", number(c.resample_step_m, 0.01, 100.0));
@@ -68,6 +70,7 @@ ConfigResult parse_config(std::string_view text, std::string_view source_name) {
   r.key("filter.sigma_cant_rad", number(f.noise.beta_rad, 1e-7, 1.0));
   r.key("filter.sigma_gauge_m", number(f.noise.gauge_m, 1e-7, 1.0));
   r.key("filter.sigma_gradient_rad", number(f.noise.gradient_rad, 1e-7, 1.0));
+  r.key("filter.sigma_curvature_per_m", number(f.noise.curvature_per_m, 1e-8, 1.0));
   r.key("filter.q_tangential_accel_m_s2", number(f.process.tangential_accel_m_s2, 1e-9, 100.0));
   r.key("filter.q_curvature_rate_per_m2", number(f.process.curvature_rate_per_m2, 1e-12, 10.0));
   r.key("filter.q_cant_second_derivative_rad_m2", number(f.process.cant_second_derivative_rad_m2, 1e-12, 10.0));

@@ -48,6 +48,11 @@ struct ProcessingConfig {
   /// +-bias window).
   bool odometer_curvature = true;
   double odometer_curvature_bias_window_m = 50.0;  ///< [models] odometer_curvature_bias_window_m
+  /// [models] odometer_curvature_observation: the wheels' curvature (bias removed, where it agrees
+  /// with the GPS curvature within 2e-3 /m) also enters the filter as an observation of kappa from
+  /// the second iteration on, every odometer_curvature_spacing_m of path (0 = every ADC epoch).
+  bool odometer_curvature_observation = true;
+  double odometer_curvature_spacing_m = 0.0;
   bool correct_translatory = true;         ///< [models] (4.31) on the gradient
   models::ReferenceRail reference_rail = models::ReferenceRail::Left;  ///< [products]
   models::GpsWeighting gps_weights;        ///< [gps] Table 6-2

@@ -492,6 +492,9 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
     estimation::SmootherResult res;
     std::vector<StateVector> reference;
     VectorXd kappa_adc = VectorXd::Zero(n);   // track curvature at ADC epochs (iteration > 1)
+    // Wheel curvature with its bias removed, where it agrees with the GPS one: an observation of
+    // kappa in the next iteration (models.odometer_curvature_observation), NaN elsewhere.
+    VectorXd kappa_obs = VectorXd::Constant(n, kNaN);
     VectorXd tau_gps(ng);                     // azimuth of motion at GPS epochs
     {
       // First azimuth from the GPS trajectory itself (5.20).
@@ -550,6 +553,7 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
         gps_E[k] = c.x(), gps_N[k] = c.y(), gps_H[k] = c.z();
       }
       if (iter == 0) raw_E = gps_E, raw_N = gps_N, raw_H = gps_H;
+      double next_curvature_mark_m = -kInf;  // next path distance for a wheel-curvature observation
       for (size_t s = 0; s < slots.size(); ++s) {
         auto& o = obs[s];
         o = {};
@@ -572,6 +576,11 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
           if (A.valid_gauge[iu] && std::isfinite(A.gauge_m[i])) o.mask |= estimation::kObsGauge, o.gauge_m = A.gauge_m[i];
           if (clip_adc[iu] && A.valid_alpha[iu] && std::isfinite(A.alpha_body[i]))
             o.mask |= estimation::kObsGradient, o.alpha_rad = dir * A.alpha_body[i];  // gradient of motion
+          if (cfg.odometer_curvature_observation && std::isfinite(kappa_obs[i]) && std::isfinite(A.distance_m[i]) &&
+              A.distance_m[i] >= next_curvature_mark_m) {
+            o.mask |= estimation::kObsCurvature, o.kappa_per_m = dir * kappa_obs[i];
+            next_curvature_mark_m = A.distance_m[i] + cfg.odometer_curvature_spacing_m;
+          }
         }
       }
       estimation::SmootherOptions opt;
@@ -643,7 +652,9 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
           const VectorXd bias = running_median(ch, diff, bw);
           for (Eigen::Index i = 0; i < n; ++i) {
             const double k = kappa_odo[i] + bias[i];
-            if (std::isfinite(k) && std::abs(k - kappa_adc[i]) < 2e-3) kappa_adc[i] = k;
+            const bool agree = std::isfinite(k) && std::abs(k - kappa_adc[i]) < 2e-3;
+            kappa_obs[i] = agree ? k : kNaN;
+            if (agree) kappa_adc[i] = k;
           }
         }
       }
@@ -811,7 +822,7 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
     wrong_fix_total += wrong_fix_epochs;
     const auto& fs = res.forward_stats;
     total_stats.epochs += fs.epochs;
-    for (int b = 0; b < 6; ++b) total_stats.used[b] += fs.used[b], total_stats.rejected[b] += fs.rejected[b], total_stats.forced[b] += fs.forced[b];
+    for (int b = 0; b < estimation::kObservationGroups; ++b) total_stats.used[b] += fs.used[b], total_stats.rejected[b] += fs.rejected[b], total_stats.forced[b] += fs.forced[b];
     size_t bridged = 0;
     for (Eigen::Index c = 0; c < res.position_gap_s.size(); ++c) bridged += res.position_gap_s[c] > 2.0;
     pass_summary.push_back({{"pass", pass_no}, {"direction", dir > 0 ? "along" : "against"}, {"synchronisation", sync_methods.back()},
@@ -824,9 +835,10 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
 
   report(0.9, "products");
   out.track = products::resample(out.epochs, "chainage_m", cfg.resample_step_m, "pass", {"bridged"});
-  const char* group_names[6] = {"position", "height", "odometer", "cant", "gauge", "gradient"};
+  const char* group_names[estimation::kObservationGroups] = {"position", "height", "odometer", "cant",
+                                                              "gauge", "gradient", "curvature"};
   nlohmann::json rejected, used;
-  for (int b = 0; b < 6; ++b) {
+  for (int b = 0; b < estimation::kObservationGroups; ++b) {
     rejected[group_names[b]] = total_stats.rejected[b];
     used[group_names[b]] = total_stats.used[b];
   }

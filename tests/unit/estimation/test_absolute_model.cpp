@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "processing/estimation/absolute_model.hpp"
+#include "processing/estimation/wrong_fix.hpp"
 #include "tests/unit/estimation/synthetic_track.hpp"
 
 namespace trolley::estimation {
@@ -238,6 +239,91 @@ TEST(AbsoluteModel, BackwardFilterStartingAtStandstillStaysOnTrack) {
   // here also digests an instantaneous stop from 1.2 m/s), against 2.7 m before the fix.
   EXPECT_LT(back.value(), 0.05) << "forward " << fwd.value();
   EXPECT_LT(sm.value(), 0.01);
+}
+
+// Wheel curvature as an observation (kObsCurvature): a wrong fix of 35 mm across the track for
+// 20 s is followed by the GPS-only smoother (a 35 mm slew over 30 m is a legitimate track shape
+// to it), so its residuals stay small and nothing finds it. With the wheels' plan shape the
+// smoothed track cannot follow: the residuals show the stretch, detect_wrong_fixes flags it, and
+// the smoother without it is back on the track (the pipeline's loop, processing/pipeline).
+TEST(AbsoluteModel, WheelCurvatureExposesAWrongFix) {
+  const SyntheticTrack track(400.0);
+  const SimNoise nz;
+  std::vector<TruthEpoch> truth;
+  auto e = test::simulate(track, test::uniform_times(300.0, 0.2), 5, nz, truth);
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> g(0.0, 1.0);
+  auto in_stretch = [&](std::size_t k) { return truth[k].t_s >= 150.0 && truth[k].t_s < 170.0; };
+  auto with_kappa = e;
+  for (std::size_t k = 0; k < e.size(); ++k) {
+    const double tau = truth[k].tau;
+    if ((e[k].mask & kObsPosition) && in_stretch(k)) {
+      // 35 mm to the right of the track (right normal of azimuth tau: (cos tau, -sin tau)).
+      for (auto* o : {&e[k], &with_kappa[k]}) o->E_m += 0.035 * std::cos(tau), o->N_m -= 0.035 * std::sin(tau);
+    }
+    with_kappa[k].mask |= kObsCurvature;
+    with_kappa[k].kappa_per_m = truth[k].kappa + 5e-5 * g(rng);  // the wheels' noise after bias removal
+  }
+  AbsoluteModelParams p = test::params_for(nz);
+  // The pipeline feeds 50 Hz at 2e-4 /m; these epochs are 5 Hz, at 1e-4 /m about half the
+  // information per second (at the full 6.3e-5 the plan is so rigid that the fixes 15-20 s after
+  // the excluded stretch show residuals too and go with it).
+  p.noise.curvature_per_m = 1e-4;
+  auto suspects = [&](const std::vector<EpochObservations>& obs, const SmootherResult& r, std::size_t& inside) {
+    std::vector<GpsResidual> res;
+    std::vector<std::size_t> at;
+    for (std::size_t k = 0; k < obs.size(); ++k) {
+      if (!(obs[k].mask & kObsPosition)) continue;
+      const auto kk = static_cast<Eigen::Index>(k);
+      res.push_back({truth[k].t_s, obs[k].E_m - r.smoothed.x(kEasting, kk), obs[k].N_m - r.smoothed.x(kNorthing, kk),
+                     obs[k].H_m - r.smoothed.x(kHeight, kk), nz.gps_h_m, nz.gps_v_m, true});
+      at.push_back(k);
+    }
+    const WrongFixResult w = detect_wrong_fixes(res, {});
+    inside = 0;
+    std::vector<std::size_t> flagged;
+    for (std::size_t i = 0; i < res.size(); ++i)
+      if (w.suspect[i]) flagged.push_back(at[i]), inside += in_stretch(at[i]) ? 1 : 0;
+    return flagged;
+  };
+  const SmootherResult a = smooth(e, p), b = smooth(with_kappa, p);
+  ASSERT_TRUE(a.ok && b.ok);
+  std::size_t inside_a = 0, inside_b = 0;
+  const auto fa = suspects(e, a, inside_a);
+  const auto fb = suspects(with_kappa, b, inside_b);
+  EXPECT_LE(inside_a, 5u) << "GPS only: the stretch hides in the smoothed track";
+  EXPECT_GE(inside_b, 10u) << "of 20 fixes";
+  // Excluded and smoothed again until the set is stable (as the pipeline does): on the track.
+  const auto all_obs = with_kappa;
+  SmootherResult c = b;
+  std::vector<std::size_t> flagged = fb;
+  for (int round = 0; round < 3; ++round) {
+    with_kappa = all_obs;
+    for (std::size_t k : flagged) with_kappa[k].mask &= static_cast<uint8_t>(~(kObsPosition | kObsHeight));
+    c = smooth(with_kappa, p);
+    ASSERT_TRUE(c.ok);
+    std::size_t in = 0;
+    const auto next = suspects(all_obs, c, in);
+    if (next == flagged) break;
+    flagged = next;
+  }
+  // Good fixes may go with it, but only next to the stretch (within the test's window, 5 s, plus
+  // the wheels' reach of a few seconds): losing them costs little, losing fixes elsewhere would.
+  std::size_t far = 0;
+  for (std::size_t k : flagged) far += (truth[k].t_s < 140.0 || truth[k].t_s >= 180.0) ? 1 : 0;
+  std::string far_t;
+  for (std::size_t k : flagged) far_t += std::to_string(truth[k].t_s) + " ";
+  EXPECT_EQ(far, 0u) << "of " << flagged.size() << " flagged: " << far_t;
+  Rms in_a, in_c;
+  for (std::size_t k = 0; k < e.size(); ++k) {
+    if (!in_stretch(k)) continue;
+    const auto kk = static_cast<Eigen::Index>(k);
+    in_a.add(across(truth[k], a.smoothed.x, kk));
+    in_c.add(across(truth[k], c.smoothed.x, kk));
+  }
+  EXPECT_GT(in_a.value(), 0.015);  // GPS only: pulled most of the way
+  EXPECT_LT(in_c.value(), 0.3 * in_a.value());
+  EXPECT_GT(b.forward_stats.used[6], e.size() / 2);  // the curvature group is counted
 }
 
 // Synthetic truth: the smoother beats the forward filter and the raw observations, and its errors
