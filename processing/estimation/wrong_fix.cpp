@@ -88,6 +88,22 @@ WrongFixResult detect_wrong_fixes(std::span<const GpsResidual> r, const WrongFix
     // Own residual along the window mean: more than half of the mean's length.
     if (t2 > p.chi2_threshold && uw > 0.5 * uu) out.suspect[idx[i]] = 1;
   }
+  // Join suspects separated by short gaps, then widen every stretch (both over valid epochs).
+  std::vector<uint8_t> flag(m, 0);
+  for (std::size_t i = 0; i < m; ++i) flag[i] = out.suspect[idx[i]];
+  std::size_t last = m;  // index of the previous suspect
+  for (std::size_t i = 0; i < m; ++i) {
+    if (!flag[i]) continue;
+    if (last < m && i - last - 1 <= static_cast<std::size_t>(std::max(p.fill_gap_epochs, 0)))
+      for (std::size_t j = last + 1; j < i; ++j) flag[j] = 1;
+    last = i;
+  }
+  std::vector<uint8_t> widened = flag;
+  const auto d = static_cast<std::size_t>(std::max(p.dilate_epochs, 0));
+  for (std::size_t i = 0; i < m; ++i)
+    if (flag[i])
+      for (std::size_t j = i > d ? i - d : 0; j <= std::min(m - 1, i + d); ++j) widened[j] = 1;
+  for (std::size_t i = 0; i < m; ++i) out.suspect[idx[i]] = widened[i];
   bool prev = false;
   for (std::size_t k = 0; k < n; ++k) {
     if (out.suspect[k]) {

@@ -14,6 +14,8 @@
 // threshold with 3 degrees of freedom. An epoch is suspect when its centred window exceeds the
 // threshold AND its own residual points the same way (its projection on the window mean is more
 // than half the mean's length): good fixes next to a stretch, whose windows overlap it, stay in.
+// Suspects close together are then joined into one stretch and each stretch widened by one epoch
+// (fill_gap_epochs, dilate_epochs).
 //
 // The pipeline runs it after each smoothing, excludes the suspects, smooths again (the solution is
 // then no longer pulled towards the offset, so the residuals inside the stretch grow to the full
@@ -44,6 +46,14 @@ struct WrongFixParams {
   /// independent windows (overlapping windows of a 3 h run give some thousand independent tests:
   /// about 0.05 false stretches per run).
   double chi2_threshold = 25.0;
+  /// Suspects separated by at most this many valid epochs are joined into one stretch: a wrong
+  /// fix is one ambiguity set, and the epochs inside it whose noise happened to point back stay
+  /// as wrong as their neighbours.
+  int fill_gap_epochs = 3;
+  /// Each stretch is widened by this many valid epochs on both sides: the test's window blurs
+  /// the ends, and the first and last wrong fixes are the ones it misses (one good fix lost
+  /// on each side costs little).
+  int dilate_epochs = 1;
 };
 
 struct WrongFixResult {

@@ -58,6 +58,8 @@ struct ProcessingConfig {
   models::GpsWeighting gps_weights;        ///< [gps] Table 6-2
   bool use_pjk_grid = false;               ///< [gps] take PTNL,PJK grid coordinates as received
   estimation::WrongFixParams wrong_fix;    ///< [gps] wrong_fix_*: wrong RTK fixes from smoothed residuals
+  /// [gps] wrong_fix_deweight: sigma factor of the fixes in the detection smoothing (see process.cpp)
+  double wrong_fix_deweight = 3.0;
   bool projection_from_run = true;         ///< [gps.projection] unset: the run manifest's projection
   models::ProjectionSpec projection;       ///< [gps.projection]
   GeoidSpec geoid;                         ///< [gps.geoid]

@@ -507,10 +507,9 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
     }
     VectorXd beta_obs(n), gps_E(ng), gps_N(ng), gps_H(ng);
     VectorXd raw_E, raw_N, raw_H;  // first iteration: independent of any filter result
-    // Suspected wrong fixes (estimation/wrong_fix.hpp), per GPS epoch of the pass: excluded from
-    // the next smoothing. Found after every smoothing; in the last iteration the smoother runs
-    // again while the set changes (at most twice more), so the products never rest on a solution
-    // that was pulled towards a wrong fix.
+    // Suspected wrong fixes (estimation/wrong_fix.hpp), per GPS epoch of the pass: found in the
+    // last iteration (which has the wheels' curvature) and excluded from its final smoothing, so
+    // the products never rest on a solution that was pulled towards a wrong fix.
     std::vector<uint8_t> wrong_fix(static_cast<size_t>(ng), 0);
     std::vector<size_t> gps_slot(static_cast<size_t>(ng), 0);
     for (size_t s = 0; s < slots.size(); ++s)
@@ -587,31 +586,59 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
       if (!reference.empty()) opt.reference = reference;
       res = estimation::smooth(obs, cfg.filter, opt);
       if (!res.ok) return error = "pass " + std::to_string(pass_no) + ": " + res.error, false;
-      for (int round = 0; cfg.wrong_fix.enabled; ++round) {
-        std::vector<estimation::GpsResidual> rr(static_cast<size_t>(ng));
-        for (Eigen::Index k = 0; k < ng; ++k) {
-          const size_t ku = static_cast<size_t>(k);
-          const auto c = static_cast<Eigen::Index>(gps_slot[ku]);
-          const auto& g = gps[gsel[ku]];
-          auto& e = rr[ku];
-          e.t_s = u_g[k];
-          e.valid = std::isfinite(gps_E[k]);
-          e.dE_m = gps_E[k] - res.smoothed.x(estimation::kEasting, c);
-          e.dN_m = gps_N[k] - res.smoothed.x(estimation::kNorthing, c);
-          e.dH_m = gps_H[k] - res.smoothed.x(estimation::kHeight, c);
-          e.sigma_h_m = g.sigma.horizontal_m, e.sigma_v_m = g.sigma.vertical_m;
-        }
-        auto w = estimation::detect_wrong_fixes(rr, cfg.wrong_fix);
-        if (w.suspect == wrong_fix) break;
-        wrong_fix = std::move(w.suspect);
-        if (iter + 1 < n_iter || round >= 2) break;  // the next iteration (or nothing) uses the new set
+      if (cfg.wrong_fix.enabled && iter + 1 == n_iter) {
+        // Detection smoothing: the fixes at wrong_fix_deweight x their sigma, so that the wheels'
+        // curvature, the odometer and the inclinations shape the track and a wrong fix shows in
+        // the residuals at nearly its full size (at full weight the smoother is pulled half way
+        // and the test can end up flagging the good fixes next to it). Twice: the second time
+        // without the first round's suspects, to settle the stretch's ends.
+        const double f2 = cfg.wrong_fix_deweight * cfg.wrong_fix_deweight;
+        std::fill(wrong_fix.begin(), wrong_fix.end(), uint8_t{0});
+        auto set_gps_masks = [&]() {
+          for (Eigen::Index k = 0; k < ng; ++k) {
+            auto& o = obs[gps_slot[static_cast<size_t>(k)]];
+            const bool use = std::isfinite(gps_E[k]) && !wrong_fix[static_cast<size_t>(k)];
+            o.mask = use ? static_cast<uint8_t>(estimation::kObsPosition | estimation::kObsHeight) : uint8_t{0};
+          }
+        };
+        std::vector<std::array<double, 3>> var(static_cast<size_t>(ng));
         for (Eigen::Index k = 0; k < ng; ++k) {
           auto& o = obs[gps_slot[static_cast<size_t>(k)]];
-          const bool use = std::isfinite(gps_E[k]) && !wrong_fix[static_cast<size_t>(k)];
-          o.mask = use ? static_cast<uint8_t>(estimation::kObsPosition | estimation::kObsHeight) : uint8_t{0};
+          var[static_cast<size_t>(k)] = {o.var_E_m2, o.var_N_m2, o.var_H_m2};
+          o.var_E_m2 *= f2, o.var_N_m2 *= f2, o.var_H_m2 *= f2;
         }
-        res = estimation::smooth(obs, cfg.filter, opt);
-        if (!res.ok) return error = "pass " + std::to_string(pass_no) + ": " + res.error, false;
+        for (int round = 0; round < 2; ++round) {
+          set_gps_masks();
+          const auto det = estimation::smooth(obs, cfg.filter, opt);
+          if (!det.ok) return error = "pass " + std::to_string(pass_no) + ": " + det.error, false;
+          std::vector<estimation::GpsResidual> rr(static_cast<size_t>(ng));
+          for (Eigen::Index k = 0; k < ng; ++k) {
+            const size_t ku = static_cast<size_t>(k);
+            const auto c = static_cast<Eigen::Index>(gps_slot[ku]);
+            const auto& g = gps[gsel[ku]];
+            auto& e = rr[ku];
+            e.t_s = u_g[k];
+            e.valid = std::isfinite(gps_E[k]);
+            e.dE_m = gps_E[k] - det.smoothed.x(estimation::kEasting, c);
+            e.dN_m = gps_N[k] - det.smoothed.x(estimation::kNorthing, c);
+            e.dH_m = gps_H[k] - det.smoothed.x(estimation::kHeight, c);
+            e.sigma_h_m = g.sigma.horizontal_m, e.sigma_v_m = g.sigma.vertical_m;
+          }
+          auto w = estimation::detect_wrong_fixes(rr, cfg.wrong_fix);
+          const bool same = w.suspect == wrong_fix;
+          wrong_fix = std::move(w.suspect);
+          if (same) break;
+        }
+        for (Eigen::Index k = 0; k < ng; ++k) {
+          auto& o = obs[gps_slot[static_cast<size_t>(k)]];
+          const auto& v = var[static_cast<size_t>(k)];
+          o.var_E_m2 = v[0], o.var_N_m2 = v[1], o.var_H_m2 = v[2];
+        }
+        set_gps_masks();
+        if (std::any_of(wrong_fix.begin(), wrong_fix.end(), [](uint8_t b) { return b != 0; })) {
+          res = estimation::smooth(obs, cfg.filter, opt);
+          if (!res.ok) return error = "pass " + std::to_string(pass_no) + ": " + res.error, false;
+        }
       }
       // Next iteration: curvature at ADC epochs, azimuth at GPS epochs, relinearise.
       reference.resize(slots.size());
