@@ -584,9 +584,12 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
       }
       estimation::SmootherOptions opt;
       if (!reference.empty()) opt.reference = reference;
-      res = estimation::smooth(obs, cfg.filter, opt);
-      if (!res.ok) return error = "pass " + std::to_string(pass_no) + ": " + res.error, false;
-      if (cfg.wrong_fix.enabled && iter + 1 == n_iter) {
+      const bool detect = cfg.wrong_fix.enabled && iter + 1 == n_iter;
+      if (!detect) {
+        res = estimation::smooth(obs, cfg.filter, opt);
+        if (!res.ok) return error = "pass " + std::to_string(pass_no) + ": " + res.error, false;
+      }
+      if (detect) {
         // Detection smoothing: the fixes at wrong_fix_deweight x their sigma, so that the wheels'
         // curvature, the odometer and the inclinations shape the track and a wrong fix shows in
         // the residuals at nearly its full size (at full weight the smoother is pulled half way
@@ -635,10 +638,8 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
           o.var_E_m2 = v[0], o.var_N_m2 = v[1], o.var_H_m2 = v[2];
         }
         set_gps_masks();
-        if (std::any_of(wrong_fix.begin(), wrong_fix.end(), [](uint8_t b) { return b != 0; })) {
-          res = estimation::smooth(obs, cfg.filter, opt);
-          if (!res.ok) return error = "pass " + std::to_string(pass_no) + ": " + res.error, false;
-        }
+        res = estimation::smooth(obs, cfg.filter, opt);  // the final one, at full weight
+        if (!res.ok) return error = "pass " + std::to_string(pass_no) + ": " + res.error, false;
       }
       // Next iteration: curvature at ADC epochs, azimuth at GPS epochs, relinearise.
       reference.resize(slots.size());
