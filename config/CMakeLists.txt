@@ -2,3 +2,22 @@
 file(GLOB _examples ${CMAKE_CURRENT_SOURCE_DIR}/*.toml)
 install(FILES ${_examples} DESTINATION ${CMAKE_INSTALL_DATADIR}/trolley/config)
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/scenarios DESTINATION ${CMAKE_INSTALL_DATADIR}/trolley/config)
+# The daemon's configuration where the unit looks for it (<sysconfdir>/trolley/trolleyd.toml),
+# from the annotated example -- only when there is none yet: a reinstall never overwrites the
+# operator's file. The directory is taken at install time (cmake --install --prefix, DESTDIR).
+install(CODE "
+  set(_prefix \"\${CMAKE_INSTALL_PREFIX}\")
+  if(_prefix STREQUAL \"/usr\")
+    set(_etc \"/etc\")
+  else()
+    set(_etc \"\${_prefix}/${CMAKE_INSTALL_SYSCONFDIR}\")
+  endif()
+  set(_dst \"\$ENV{DESTDIR}\${_etc}/trolley/trolleyd.toml\")
+  if(NOT EXISTS \"\${_dst}\")
+    message(STATUS \"Installing: \${_dst}\")
+    file(MAKE_DIRECTORY \"\$ENV{DESTDIR}\${_etc}/trolley\")
+    file(COPY_FILE \"${CMAKE_CURRENT_SOURCE_DIR}/trolleyd.example.toml\" \"\${_dst}\")
+  else()
+    message(STATUS \"Kept: \${_dst} (exists)\")
+  endif()
+")

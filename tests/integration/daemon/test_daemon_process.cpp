@@ -447,7 +447,21 @@ TEST(DaemonSystemd, InstallRulesPutEverythingInPlace) {
   }
   for (const char* f : {"bin/trolleyd", "bin/trolleyctl", "lib/systemd/system/trolleyd.service", "lib/sysusers.d/trolley.conf",
                         "lib/tmpfiles.d/trolley.conf", "share/trolley/config/trolleyd.example.toml",
-                        "share/trolley/config/sim.toml"}) {
+                        "share/trolley/config/sim.toml", "etc/trolley/trolleyd.toml"}) {
     EXPECT_TRUE(fs::exists(t.path / f)) << f;
   }
+  // The installed unit starts the binary of this build's prefix with its configuration file.
+  const std::string unit = read_text((t.path / "lib/systemd/system/trolleyd.service").string());
+  EXPECT_EQ(unit, read_text((build_dir() / "systemd/trolleyd.service").string()));  // generated at configure time
+  const auto exec = unit.find("ExecStart=");
+  ASSERT_NE(exec, std::string::npos);
+  const std::string line = unit.substr(exec, unit.find('\n', exec) - exec);
+  EXPECT_NE(line.find("/trolleyd --config "), std::string::npos) << line;
+  EXPECT_NE(line.find("/trolley/trolleyd.toml"), std::string::npos) << line;
+  // A second install keeps an edited configuration.
+  write_text(t.path / "etc/trolley/trolleyd.toml", "# edited by the operator\n");
+  auto [rc, out] = run_cmd("cmake -DCMAKE_INSTALL_PREFIX=" + t.path.string() + " -P " +
+                           (build_dir() / "config" / "cmake_install.cmake").string() + " 2>&1");
+  ASSERT_EQ(rc, 0) << out;
+  EXPECT_EQ(read_text((t.path / "etc/trolley/trolleyd.toml").string()), "# edited by the operator\n");
 }
