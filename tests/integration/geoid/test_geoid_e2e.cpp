@@ -24,6 +24,9 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr double kSimSeparation_m = 47.5;
+// One filter iteration: the comparison is between heights of the same run, and the test runs
+// under the sanitizers too (where each iteration costs a minute).
+constexpr const char* kFast = "[filter]\niterations = 1\n";
 
 std::string build_dir() {
   const char* b = std::getenv("TROLLEY_BUILD_DIR");
@@ -64,7 +67,8 @@ struct Fixture {
   Result sim_res, res;
   Fixture() {
     sim_res = sh(sim() + " log config/scenarios/short-gps.toml -o " + run.string());
-    res = sh(proc() + " run " + run.string() + " -o " + base.string() + " --quiet");
+    write(dir() / "base.toml", kFast);
+    res = sh(proc() + " run " + run.string() + " -o " + base.string() + " --quiet --config " + (dir() / "base.toml").string());
   }
 };
 Fixture& fixture() {
@@ -74,7 +78,7 @@ Fixture& fixture() {
 
 Result process_with(const std::string& name, const std::string& config_text) {
   const fs::path cfg = dir() / (name + ".toml");
-  write(cfg, config_text);
+  write(cfg, std::string(kFast) + config_text);
   return sh(proc() + " run " + fixture().run.string() + " -o " + (dir() / name).string() + " --quiet --config " +
             cfg.string());
 }
