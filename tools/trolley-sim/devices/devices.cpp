@@ -3,6 +3,7 @@
 #include <sys/prctl.h>
 #include <time.h>
 
+#include <algorithm>
 #include <atomic>
 #include <charconv>
 #include <csignal>
@@ -347,6 +348,8 @@ PlayStats play(EventSource& source, DeviceSet& devices, std::stop_token stop) {
 }
 
 namespace {
+constexpr double kCounterRefreshHz = 500.0;  // counts at most 2 ms old (3 mm at 1.5 m/s)
+constexpr double kAdcRefreshHz = 200.0;      // conversions at most 5 ms old
 class SimulationSource final : public EventSource {
  public:
   SimulationSource(const Scenario& s, uint64_t seed, HostTime origin) : sim_(s, seed, origin) {}
@@ -384,7 +387,16 @@ int run_devices(const Scenario& scenario, uint64_t seed, const DevicesOptions& o
                    scenario.name.c_str(), static_cast<unsigned long long>(seed),
                    devices.describe().c_str());
       if (opts.on_ready) opts.on_ready(devices);
-      SimulationSource source(scenario, seed, host_now() + opts.lead);
+      // A real counter module counts continuously and an ADC module converts continuously: a
+      // poll reads the state of that instant. The register images are therefore refreshed far
+      // faster than any poller (the scenario's rates are the sample rates of `log` mode). With
+      // the scenario's 20 Hz a 20 Hz poller read counts up to 50 ms old, beating slowly against
+      // the host clock: 75 mm of path error at 1.5 m/s, which turned the odometer's second
+      // derivative -- the translatory correction (4.31) of the gradient -- into 100 mrad noise.
+      Scenario live = scenario;
+      live.odometer.rate_hz = std::max(live.odometer.rate_hz, kCounterRefreshHz);
+      live.adc.rate_hz = std::max(live.adc.rate_hz, kAdcRefreshHz);
+      SimulationSource source(live, seed, host_now() + opts.lead);
       const PlayStats st = play(source, devices, stop);
       std::fprintf(stderr,
                    "trolley-sim devices: %s after %llu events: %llu NMEA messages, %llu PPS sent "
