@@ -1,6 +1,7 @@
 #include "processing/products/table.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -46,20 +47,28 @@ bool Table::write_csv(const std::string& path, std::string& error, int precision
   for (size_t i = 0; i < names_.size(); ++i) line += (i ? "," : "") + names_[i];
   line += '\n';
   std::fputs(line.c_str(), f);
-  char buf[64];
+  // Rows are formatted into one buffer with std::to_chars, which gives exactly printf's "%.*g"
+  // text (the standard defines it so) at a fraction of the cost; flushed when nearly full.
+  // A field of %.Pg: sign, P digits, point, exponent "e-308": P + 8 chars.
+  const size_t kField = static_cast<size_t>(std::max(precision, 1)) + 8;
+  const size_t kBuf = std::max<size_t>(size_t{1} << 20, 2 * (cols_.size() * kField + 1));
+  std::vector<char> buf(kBuf);
+  char* p = buf.data();
+  char* const end = buf.data() + kBuf;
+  const size_t row_max = cols_.size() * kField + 1;
   for (size_t r = 0; r < n; ++r) {
-    line.clear();
-    for (size_t c = 0; c < cols_.size(); ++c) {
-      if (c) line += ',';
-      const double v = cols_[c][r];
-      if (std::isfinite(v)) {
-        std::snprintf(buf, sizeof buf, "%.*g", precision, v);
-        line += buf;
-      }
+    if (static_cast<size_t>(end - p) < row_max) {
+      std::fwrite(buf.data(), 1, static_cast<size_t>(p - buf.data()), f);
+      p = buf.data();
     }
-    line += '\n';
-    std::fputs(line.c_str(), f);
+    for (size_t c = 0; c < cols_.size(); ++c) {
+      if (c) *p++ = ',';
+      const double v = cols_[c][r];
+      if (std::isfinite(v)) p = std::to_chars(p, p + kField, v, std::chars_format::general, precision).ptr;
+    }
+    *p++ = '\n';
   }
+  std::fwrite(buf.data(), 1, static_cast<size_t>(p - buf.data()), f);
   const bool ok = std::ferror(f) == 0;
   if (std::fclose(f) != 0 || !ok) {
     error = path + ": write failed";
