@@ -154,3 +154,102 @@ TEST(Report, RendersInHeadlessChromiumWithoutScriptErrors) {
   EXPECT_FALSE(write_report((dir / "x.html").string(), in, (dir / "nowhere").string(), err));
   EXPECT_NE(err.find("uPlot assets not found"), std::string::npos);
 }
+
+namespace {
+// The <body ...> tag of `html_path` after headless Chromium ran its scripts.
+std::string rendered_body(const fs::path& dir, const fs::path& html_path) {
+  const std::string cmd =
+      "/usr/bin/chromium --headless --no-sandbox --disable-gpu --disable-quic --no-first-run "
+      "--disable-background-networking --disable-component-update --disable-sync "
+      "--user-data-dir=" + (dir / "profile-long").string() +
+      " --virtual-time-budget=10000 --dump-dom file://" + html_path.string() + " 2>/dev/null";
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return {};
+  std::string dom;
+  char buf[65536];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) dom.append(buf, n);
+  pclose(p);
+  std::smatch m;
+  return std::regex_search(dom, m, std::regex("<body[^>]*>")) ? m.str() : dom.substr(0, 500);
+}
+double body_number(const std::string& body, const std::string& attr) {
+  std::smatch m;
+  if (!std::regex_search(body, m, std::regex(attr + "=\"([-0-9.e+]+)\""))) return std::nan("");
+  return std::stod(m[1].str());
+}
+}  // namespace
+
+TEST(Report, LongPassIsDrawnAsEnvelopeAndZoomShowsEveryRow) {
+  const std::string assets = report_assets_dir();
+  ASSERT_FALSE(assets.empty()) << "uPlot assets missing";
+  ASSERT_TRUE(fs::exists("/usr/bin/chromium")) << "Debian chromium missing";
+  // 10 km at 0.25 m (the long-gps run's track.csv): 40 000 rows, one pass. One cant spike of
+  // +500 mm one row wide at 5000.25 m must survive the overview's decimation.
+  const int rows = 40000;
+  const int spike_row = 20001;
+  Table t;
+  std::vector<double> s, E, N, H, cant, sc, g, pass;
+  for (int i = 0; i < rows; ++i) {
+    s.push_back(0.25 * i);
+    E.push_back(2600000 + 0.25 * i);
+    N.push_back(1200000 + 1e-5 * i);
+    H.push_back(400 + 0.001 * i);
+    cant.push_back(50 * std::sin(i * 0.001) + (i == spike_row ? 500.0 : 0.0));
+    sc.push_back(0.2);
+    g.push_back(1435 + std::cos(i * 0.1));
+    pass.push_back(1);
+  }
+  for (auto [n, v] : std::initializer_list<std::pair<const char*, std::vector<double>*>>{
+           {"chainage_m", &s}, {"E_m", &E}, {"N_m", &N}, {"H_m", &H}, {"cant_mm", &cant},
+           {"sigma_cant_mm", &sc}, {"gauge_mm", &g}, {"pass", &pass}})
+    t.add(n, *v);
+  const auto dir = temp_dir("report-long");
+  std::string err;
+  ReportInput in{"long", &t, {}};
+  ASSERT_TRUE(write_report((dir / "report.html").string(), in, assets, err)) << err;
+  // The test's own probe: record the cant chart's overview, then zoom it to 5000..5100 m (what a
+  // drag does) and record the rows drawn inside that range once the page has rebuilt them.
+  std::string html;
+  {
+    std::ifstream f(dir / "report.html");
+    std::stringstream ss;
+    ss << f.rdbuf();
+    html = ss.str();
+  }
+  const std::string probe = R"(<script>
+setTimeout(function () {
+  var u = window.TROLLEY_CHARTS.cant, d = u.data, mx = -Infinity;
+  d[1].forEach(function (v) { if (v !== null && v > mx) mx = v; });
+  document.body.dataset.overviewRows = String(d[0].length);
+  document.body.dataset.overviewMax = String(mx);
+  u.setScale("x", { min: 5000, max: 5100 });
+  setTimeout(function () {
+    var z = u.data, inside = 0;
+    z[0].forEach(function (x) { if (x >= 5000 && x <= 5100) inside++; });
+    document.body.dataset.zoomedRows = String(inside);
+  }, 200);
+}, 200);
+</script>
+</body>)";
+  const size_t at = html.rfind("</body>");
+  ASSERT_NE(at, std::string::npos);
+  html.replace(at, 7, probe);
+  {
+    std::ofstream f(dir / "probe.html");
+    f << html;
+  }
+  const std::string body = rendered_body(dir, dir / "probe.html");
+  EXPECT_NE(body.find("data-status=\"ok\""), std::string::npos) << body;
+  // Values available: plan 40 000 + H, cant, gauge 40 000 each (no NaN in the input).
+  EXPECT_EQ(body_number(body, "data-points"), 4.0 * rows) << body;
+  // Overview: at most two rows per pixel bucket plus the pass's two end rows; Chromium's headless
+  // window is 800 px wide at most here, so < 2 x 800 + 4 -- far below the 40 000 rows.
+  const double overview = body_number(body, "data-overview-rows");
+  EXPECT_GT(overview, 600.0) << body;
+  EXPECT_LT(overview, 1604.0) << body;
+  // The spike is the envelope's maximum (value to the page's 3 decimals of mm).
+  EXPECT_NEAR(body_number(body, "data-overview-max"), cant[spike_row], 1e-3) << body;
+  // Zoomed to 100 m: every row of 5000.00 .. 5100.00 m, i.e. 401 rows, at full resolution.
+  EXPECT_EQ(body_number(body, "data-zoomed-rows"), 401.0) << body;
+}
