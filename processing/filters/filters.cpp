@@ -46,6 +46,25 @@ bool usable(std::span<const double> x, std::span<const uint8_t> valid, std::size
   return std::isfinite(x[j]) && (valid.empty() || valid[j] != 0);
 }
 
+
+// Sums of s^k (k = 0..2P) into S and of s^k x (k = 0..P) into B over the usable samples of
+// [first, last], s = (u - u0) / h the centred and scaled abscissa.
+template <int P>
+void power_sums(std::span<const double> u, std::span<const double> x, std::span<const uint8_t> valid,
+                std::size_t first, std::size_t last, double u0, double h, double* S, double* B) {
+  double s_acc[2 * P + 1] = {}, b_acc[P + 1] = {};
+  for (std::size_t j = first; j <= last; ++j) {
+    if (!usable(x, valid, j)) continue;
+    const double s = (u[j] - u0) / h;
+    const double xj = x[j];
+    double pw = 1.0;
+    for (int q = 0; q <= P; ++q, pw *= s) s_acc[q] += pw, b_acc[q] += pw * xj;
+    for (int q = P + 1; q <= 2 * P; ++q, pw *= s) s_acc[q] += pw;
+  }
+  for (int q = 0; q <= 2 * P; ++q) S[q] = s_acc[q];
+  for (int q = 0; q <= P; ++q) B[q] = b_acc[q];
+}
+
 }  // namespace
 
 // ---- reconstruction --------------------------------------------------------------------------
@@ -167,17 +186,26 @@ double local_poly_eval(std::span<const double> u, std::span<const double> x, std
     ++count;
   }
   if (count < static_cast<std::size_t>(order + 1) || !(h > 0.0) || !std::isfinite(h)) return kNaN;
+  // Normal equations from power sums: A(i, k) = sum s^(i+k), b(i) = sum s^i x (2 order + 1 and
+  // order + 1 scalars per sample instead of an outer product); unrolled per order.
+  double S[2 * kMaxPolyOrder + 1] = {}, B[kMaxPolyOrder + 1] = {};
+  switch (order) {
+    case 0: power_sums<0>(u, x, valid, first, last, u0, h, S, B); break;
+    case 1: power_sums<1>(u, x, valid, first, last, u0, h, S, B); break;
+    case 2: power_sums<2>(u, x, valid, first, last, u0, h, S, B); break;
+    case 3: power_sums<3>(u, x, valid, first, last, u0, h, S, B); break;
+    case 4: power_sums<4>(u, x, valid, first, last, u0, h, S, B); break;
+    case 5: power_sums<5>(u, x, valid, first, last, u0, h, S, B); break;
+    case 6: power_sums<6>(u, x, valid, first, last, u0, h, S, B); break;
+    default: power_sums<7>(u, x, valid, first, last, u0, h, S, B); break;
+  }
+  static_assert(kMaxPolyOrder == 7, "power_sums dispatch covers orders 0..7");
   const int np = order + 1;
-  SmallMat A = SmallMat::Zero(np, np);
-  SmallVec b = SmallVec::Zero(np);
-  SmallVec row(np);
-  for (std::size_t j = first; j <= last; ++j) {
-    if (!usable(x, valid, j)) continue;
-    const double s = (u[j] - u0) / h;  // centred and scaled abscissa
-    double pw = 1.0;
-    for (int q = 0; q < np; ++q, pw *= s) row(q) = pw;
-    A.noalias() += row * row.transpose();
-    b.noalias() += row * x[j];
+  SmallMat A(np, np);
+  SmallVec b(np);
+  for (int i = 0; i < np; ++i) {
+    b(i) = B[i];
+    for (int k = 0; k < np; ++k) A(i, k) = S[i + k];
   }
   const Eigen::LDLT<SmallMat> ldlt(A);
   if (ldlt.info() != Eigen::Success) return kNaN;
@@ -235,13 +263,15 @@ Eigen::VectorXd local_poly_filter(const Eigen::VectorXd& u, const Eigen::VectorX
   const std::size_t n = static_cast<std::size_t>(std::min(u.size(), x.size()));
   Eigen::VectorXd y = Eigen::VectorXd::Constant(static_cast<Eigen::Index>(n), kNaN);
   std::span<const double> us(u.data(), n), xs(x.data(), n);
+  // Prefix count of usable samples: the count of a window in O(1).
+  std::vector<std::size_t> good(n + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) good[i + 1] = good[i] + (usable(xs, valid, i) ? 1 : 0);
   std::size_t lo = 0, hi = 0;
   for (std::size_t i = 0; i < n; ++i) {
     while (lo < i && us[i] - us[lo] > half_window) ++lo;
     if (hi < i) hi = i;
     while (hi + 1 < n && us[hi + 1] - us[i] <= half_window) ++hi;
-    std::size_t count = 0;
-    for (std::size_t j = lo; j <= hi; ++j) count += usable(xs, valid, j) ? 1 : 0;
+    const std::size_t count = good[hi + 1] - good[lo];
     if (count < static_cast<std::size_t>(order + 2)) continue;
     y(static_cast<Eigen::Index>(i)) = local_poly_eval(us, xs, lo, hi, us[i], order, derivative, valid);
   }
