@@ -540,7 +540,10 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
       auto& c_gps_gap_s = T.col("gps_gap_s");
       auto& c_bridged = T.col("bridged");
       auto& c_sigma_twist_mm_per_m = T.col("sigma_twist_mm_per_m");
+      // Every column grows by slots.size() rows: reserved once (no doubling, no 2x capacity).
+      for (size_t c = 0; c < T.columns(); ++c) T.col(T.names()[c]).reserve(first_row + slots.size());
       std::vector<double> chain, cant, cant_sig;
+      chain.reserve(slots.size()), cant.reserve(slots.size()), cant_sig.reserve(slots.size());
       for (size_t s = 0; s < slots.size(); ++s) {
         const Eigen::Index c = static_cast<Eigen::Index>(s);
         auto x = [&](int st) { return est.x(st, c); };
@@ -604,8 +607,8 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
       }
     };
     emit(out.epochs, res.smoothed);
-    emit(out.forward, res.forward);
-    for (Eigen::Index i = 0; i < n; ++i) {
+    if (out.with_raw) emit(out.forward, res.forward);
+    for (Eigen::Index i = 0; out.with_raw && i < n; ++i) {
       out.raw_adc.col("t_gps_s").push_back((t0 + Duration::from_seconds(A.u[i])).seconds());
       out.raw_adc.col("pass").push_back(pass_no);
       const Eigen::Index r = static_cast<Eigen::Index>(A.idx[static_cast<size_t>(i)]);
@@ -613,7 +616,7 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
       out.raw_adc.col("gauge_mm").push_back(1e3 * gauge.gauge_m[r]);
       out.raw_adc.col("gradient_mrad").push_back(1e3 * alpha_raw[r]);
     }
-    for (Eigen::Index k = 0; k < ng; ++k) {
+    for (Eigen::Index k = 0; out.with_raw && k < ng; ++k) {
       const auto& g = gps[gsel[static_cast<size_t>(k)]];
       out.raw_gps.col("t_gps_s").push_back(g.t.seconds());
       out.raw_gps.col("pass").push_back(pass_no);

@@ -30,6 +30,10 @@ struct ProcessResult {
   products::Table raw_adc;   ///< raw measurements at ADC epochs: t_gps_s, pass, cant_mm, gauge_mm, gradient_mrad
   products::Table raw_gps;   ///< GPS positions reduced to the centre line: t_gps_s, pass, E_m, N_m, H_m, quality
   nlohmann::json summary;
+  /// Input to process_run: fill `forward`, `raw_adc` and `raw_gps` (trolley-process --raw, the
+  /// accuracy benchmark). When false they keep their columns but no rows: on the 3 h long-gps run
+  /// they are about half of the products' memory.
+  bool with_raw = true;
 };
 
 /// Column names of epochs.csv (and of the simulator's truth where it has the quantity).

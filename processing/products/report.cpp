@@ -258,7 +258,8 @@ void report_data(const Table& t, const std::string& title, std::string& out) {
   std::map<long, std::vector<size_t>> rows_by_pass;
   const std::vector<double>* pass_col = t.has("pass") ? &t.col("pass") : nullptr;
   for (size_t r = 0; r < t.rows(); ++r) rows_by_pass[pass_col ? std::lround((*pass_col)[r]) : 1].push_back(r);
-  out = "{\"title\":" + nlohmann::json(title).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+  // Only the title can hold "</" (numbers cannot): guarded here, the rest is written as is.
+  out = "{\"title\":" + guard_script(nlohmann::json(title).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
   out += ",\"passes\":[";
   bool first_pass = true;
   for (auto& [pass, rows] : rows_by_pass) {
@@ -309,7 +310,8 @@ bool write_report(const std::string& path, const ReportInput& in, const std::str
   const Table& t = *in.track;
   std::string data;
   report_data(t, in.title, data);
-  std::ostringstream h;
+  // Streamed to the file: the page is not held twice (string + stream copy) in memory.
+  std::ofstream h(path, std::ios::binary);
   h << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n<title>"
     << html_escape(in.title) << " — trolley report</title>\n<style>\n" << guard_script(css)
     << "\nbody{font-family:sans-serif;margin:20px;color:#222}table.summary{border-collapse:collapse;"
@@ -325,13 +327,11 @@ bool write_report(const std::string& path, const ReportInput& in, const std::str
   h << "</table>\n<div class=\"chart\" id=\"chart-plan\"></div>\n";
   for (const auto& c : kCharts) h << "<div class=\"chart\" id=\"chart-" << c.id << "\"></div>\n";
   h << "<script>\n" << guard_script(js) << "\n</script>\n<script>\nwindow.TROLLEY_REPORT = "
-    << guard_script(data)
+    << data
     << ";\n</script>\n<script>\n" << kAppScript << "\n</script>\n</body></html>\n";
 
-  std::ofstream f(path, std::ios::binary);
-  f << h.str();
-  f.close();
-  if (!f) {
+  h.close();
+  if (!h) {
     error = path + ": cannot write";
     return false;
   }

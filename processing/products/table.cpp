@@ -135,19 +135,28 @@ Table resample(const Table& in, const std::string& axis, double step, const std:
   for (const auto& n : in.names()) out.add(n);
   const auto& x = in.col(axis);
   const size_t n = in.rows();
-  std::vector<double> grp = group.empty() ? std::vector<double>(n, 0.0) : in.col(group);
-  std::vector<bool> is_nearest(in.columns(), false);
-  for (size_t c = 0; c < in.columns(); ++c)
-    is_nearest[c] = std::find(nearest.begin(), nearest.end(), in.names()[c]) != nearest.end() ||
-                    in.names()[c] == group;
+  const size_t nc = in.columns();
+  const std::vector<double>* grp = group.empty() ? nullptr : &in.col(group);
+  enum class Kind { Axis, Nearest, Linear };
+  std::vector<Kind> kind(nc, Kind::Linear);
+  std::vector<const std::vector<double>*> src(nc);
+  std::vector<std::vector<double>*> dst(nc);
+  for (size_t c = 0; c < nc; ++c) {
+    const std::string& name = in.names()[c];
+    if (name == axis) kind[c] = Kind::Axis;
+    else if (name == group || std::find(nearest.begin(), nearest.end(), name) != nearest.end()) kind[c] = Kind::Nearest;
+    src[c] = &in.col(c);
+    dst[c] = &out.col(name);
+  }
 
+  std::vector<size_t> idx;
   size_t i = 0;
   while (i < n) {
     // One group: rows [i, j) with the same group value.
     size_t j = i;
-    while (j < n && grp[j] == grp[i]) ++j;
+    while (j < n && (!grp || (*grp)[j] == (*grp)[i])) ++j;
     // Monotonic subsequence in the group's dominant direction.
-    std::vector<size_t> idx;
+    idx.clear();
     const bool increasing = x[j - 1] >= x[i];
     for (size_t k = i; k < j; ++k) {
       if (!std::isfinite(x[k])) continue;
@@ -158,25 +167,24 @@ Table resample(const Table& in, const std::string& axis, double step, const std:
       const double hi = std::max(x[idx.front()], x[idx.back()]);
       const double first = std::ceil(lo / step - 1e-9) * step;
       const long count = static_cast<long>(std::floor((hi - first) / step + 1e-9)) + 1;
+      for (size_t c = 0; c < nc; ++c) dst[c]->reserve(dst[c]->size() + static_cast<size_t>(std::max(count, 0L)));
+      // The samples xs run in the subsequence's direction, so the bracketing pair [a, a + 1]
+      // (the last a <= size - 2 with x[idx[a]] at or before xs, else 0) only moves forward.
+      size_t a = 0;
       for (long s = 0; s < count; ++s) {
         const double xs = increasing ? first + static_cast<double>(s) * step
                                      : first + static_cast<double>(count - 1 - s) * step;
-        // Find bracketing indices in idx (x monotonic in the chosen direction).
-        size_t a = 0, b = idx.size() - 1;
-        while (b - a > 1) {
-          const size_t m = (a + b) / 2;
-          const bool left = increasing ? x[idx[m]] <= xs : x[idx[m]] >= xs;
-          (left ? a : b) = m;
-        }
-        const double xa = x[idx[a]], xb = x[idx[b]];
+        while (a + 2 < idx.size() && (increasing ? x[idx[a + 1]] <= xs : x[idx[a + 1]] >= xs)) ++a;
+        const size_t ra = idx[a], rb = idx[a + 1];
+        const double xa = x[ra], xb = x[rb];
         const double w = xb != xa ? (xs - xa) / (xb - xa) : 0.0;
-        for (size_t c = 0; c < in.columns(); ++c) {
-          const auto& v = in.col(c);
+        for (size_t c = 0; c < nc; ++c) {
+          const auto& v = *src[c];
           double val;
-          if (in.names()[c] == axis) val = xs;
-          else if (is_nearest[c]) val = w < 0.5 ? v[idx[a]] : v[idx[b]];
-          else val = v[idx[a]] + w * (v[idx[b]] - v[idx[a]]);
-          out.col(out.names()[c]).push_back(val);
+          if (kind[c] == Kind::Axis) val = xs;
+          else if (kind[c] == Kind::Nearest) val = w < 0.5 ? v[ra] : v[rb];
+          else val = v[ra] + w * (v[rb] - v[ra]);
+          dst[c]->push_back(val);
         }
       }
     }

@@ -149,6 +149,7 @@ int main(int argc, char** argv) {
     return fail(1, err);
   }
   pipeline::ProcessResult res;
+  res.with_raw = raw;
   if (!pipeline::process_run(run, cal.calibration, cfg, *time_map, res, err,
                              [&](double f, const char* s) { bar(0.3 + 0.65 * f, s); })) {
     bar.done();
