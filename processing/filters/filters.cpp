@@ -32,16 +32,6 @@ void derivative_row(int order, int d, double u, SmallVec& w) {
   }
 }
 
-double median_of(std::vector<double>& v, std::size_t count) {
-  // Median of v[0..count): average of the two middle values for an even count.
-  auto mid = v.begin() + static_cast<std::ptrdiff_t>(count / 2);
-  std::nth_element(v.begin(), mid, v.begin() + static_cast<std::ptrdiff_t>(count));
-  const double upper = *mid;
-  if (count % 2 == 1) return upper;
-  const double lower = *std::max_element(v.begin(), mid);
-  return 0.5 * (lower + upper);
-}
-
 bool usable(std::span<const double> x, std::span<const uint8_t> valid, std::size_t j) {
   return std::isfinite(x[j]) && (valid.empty() || valid[j] != 0);
 }
@@ -104,28 +94,47 @@ MadResult mad_label(const Eigen::VectorXd& x, const MadParams& params_in) {
   r.substituted = x;
   r.median = Eigen::VectorXd::Constant(x.size(), kNaN);
   r.mad = Eigen::VectorXd::Constant(x.size(), kNaN);
-  std::vector<double> buf(w), dev(w);
+  // The finite values of the current window [s, e), kept sorted: from one sample to the next the
+  // window gains at most one value and loses at most one, an O(window) insert / erase instead of
+  // two selections per sample.
+  std::vector<double> win;
+  win.reserve(w + 1);
+  std::size_t ws = 0, we = 0;  // the window `win` holds
+  auto add = [&](double v) {
+    if (std::isfinite(v)) win.insert(std::upper_bound(win.begin(), win.end(), v), v);
+  };
+  auto drop = [&](double v) {
+    if (std::isfinite(v)) win.erase(std::lower_bound(win.begin(), win.end(), v));
+  };
   for (std::size_t i = 0; i < n; ++i) {
+    // Full-width window, shifted inwards at the edges.
+    std::size_t s = i >= w / 2 ? i - w / 2 : 0;
+    if (n >= w && s + w > n) s = n - w;
+    const std::size_t e = std::min(n, s + w);
+    for (; we < e; ++we) add(x(static_cast<Eigen::Index>(we)));
+    for (; ws < s; ++ws) drop(x(static_cast<Eigen::Index>(ws)));
     const auto ii = static_cast<Eigen::Index>(i);
     if (!std::isfinite(x(ii))) {
       r.label[i] = SampleLabel::Missing;
       ++r.missing;
       continue;
     }
-    // Full-width window, shifted inwards at the edges.
-    std::size_t s = i >= w / 2 ? i - w / 2 : 0;
-    if (n >= w && s + w > n) s = n - w;
-    const std::size_t e = std::min(n, s + w);
-    std::size_t c = 0;
-    for (std::size_t j = s; j < e; ++j) {
-      const double v = x(static_cast<Eigen::Index>(j));
-      if (std::isfinite(v)) buf[c++] = v;
-    }
+    const std::size_t c = win.size();
     if (c < 3) continue;
-    const double med = median_of(buf, c);
-    // buf was permuted by nth_element, but it still holds the same window values.
-    for (std::size_t j = 0; j < c; ++j) dev[j] = std::fabs(buf[j] - med);
-    const double mad = std::max(median_of(dev, c), p.mad_floor);  // (5.2)
+    // Median: the middle value, or the mean of the two middle values for an even count.
+    const double med = c % 2 == 1 ? win[c / 2] : 0.5 * (win[c / 2 - 1] + win[c / 2]);
+    // Median of |x_j - med| (5.2): the deviations below and above med are each sorted (walking
+    // outwards from med), so a merge of the two up to rank c / 2 gives it.
+    std::size_t lo = static_cast<std::size_t>(std::lower_bound(win.begin(), win.end(), med) - win.begin());
+    std::size_t hi = lo;  // next above: win[hi]; next below: win[lo - 1]
+    double prev = 0.0, cur = 0.0;
+    for (std::size_t rank = 0; rank <= c / 2; ++rank) {
+      prev = cur;
+      const bool take_low = hi >= c || (lo > 0 && med - win[lo - 1] <= win[hi] - med);
+      cur = take_low ? med - win[--lo] : win[hi++] - med;
+    }
+    const double dev_med = c % 2 == 1 ? cur : 0.5 * (prev + cur);
+    const double mad = std::max(dev_med, p.mad_floor);  // (5.2)
     r.median(ii) = med;
     r.mad(ii) = mad;
     const double d = std::fabs(x(ii) - med);  // (5.4)

@@ -46,7 +46,8 @@ struct MadResult {
 };
 
 /// Labels the blunders of one channel (e.g. gauge, cross or long inclination) with (5.2)-(5.4).
-/// O(n * window * log window), no allocation per sample. Invalid params (window < 3, k <= 0)
+/// O(n * window) (a sorted window updated by one value in, one out per sample), no allocation
+/// per sample. Invalid params (window < 3, k <= 0)
 /// are clamped to window 3 and k = 4.
 [[nodiscard]] MadResult mad_label(const Eigen::VectorXd& x, const MadParams& params = {});
 

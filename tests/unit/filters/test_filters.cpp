@@ -1,6 +1,7 @@
 // Tests of trolley::filters against the thesis's closed forms (5.9)-(5.16) and exact polynomials.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -212,6 +213,60 @@ TEST(Mad, HandComputedWindow) {
   q(15) = 1.001;
   EXPECT_EQ(mad_label(q).blunders, 1u);
   EXPECT_EQ(mad_label(q, {21, 4.0, 0.001}).blunders, 0u);
+}
+
+
+TEST(Mad, MatchesBruteForceWindowsWithGapsTiesAndShortSeries) {
+  // Reference: each sample's window copied, sorted, medians read off (5.2)-(5.4) directly.
+  // NaNs make even counts (mean of the two middle values), quantised values make ties.
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> g(0.0, 1.0);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  for (int window : {3, 5, 21}) {
+    for (int n : {2, 4, 15, 400}) {
+      Eigen::VectorXd x(n);
+      for (int i = 0; i < n; ++i) {
+        x(i) = std::round(4.0 * g(rng)) / 4.0;                 // ties
+        if (u01(rng) < 0.05) x(i) += 20.0;                     // blunders
+        if (u01(rng) < 0.1) x(i) = NAN;                        // gaps
+      }
+      const MadResult r = mad_label(x, {window, 3.0, 0.0});
+      const std::size_t w = static_cast<std::size_t>(window), nn = static_cast<std::size_t>(n);
+      auto median = [](std::vector<double> v) {
+        std::sort(v.begin(), v.end());
+        const std::size_t c = v.size();
+        return c % 2 ? v[c / 2] : 0.5 * (v[c / 2 - 1] + v[c / 2]);
+      };
+      std::size_t blunders = 0;
+      for (std::size_t i = 0; i < nn; ++i) {
+        const auto ii = static_cast<Eigen::Index>(i);
+        if (!std::isfinite(x(ii))) {
+          EXPECT_EQ(r.label[i], SampleLabel::Missing);
+          continue;
+        }
+        std::size_t s0 = i >= w / 2 ? i - w / 2 : 0;
+        if (nn >= w && s0 + w > nn) s0 = nn - w;
+        std::vector<double> v;
+        for (std::size_t j = s0; j < std::min(nn, s0 + w); ++j)
+          if (std::isfinite(x(static_cast<Eigen::Index>(j)))) v.push_back(x(static_cast<Eigen::Index>(j)));
+        if (v.size() < 3) {
+          EXPECT_EQ(r.label[i], SampleLabel::Good);
+          EXPECT_TRUE(std::isnan(r.median(ii)));
+          continue;
+        }
+        const double med = median(v);
+        std::vector<double> dev;
+        for (double y : v) dev.push_back(std::fabs(y - med));
+        const double mad = median(dev);
+        EXPECT_EQ(r.median(ii), med) << window << " " << n << " " << i;
+        EXPECT_EQ(r.mad(ii), mad) << window << " " << n << " " << i;
+        const bool blunder = std::fabs(x(ii) - med) > 3.0 * mad;
+        EXPECT_EQ(r.label[i], blunder ? SampleLabel::Blunder : SampleLabel::Good) << i;
+        blunders += blunder;
+      }
+      EXPECT_EQ(r.blunders, blunders);
+    }
+  }
 }
 
 }  // namespace
