@@ -182,36 +182,43 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
     for (Eigen::Index i = 0; i < na; ++i) v[i] = adc.volts[static_cast<size_t>(ch)][adc_rows[static_cast<size_t>(i)]];
     return v;
   };
-  const VectorXd u_ref = column(cal.reference_channel), u_gnd = column(cal.ground_channel);
-  auto recon = [&](const calibration::Characteristic& c) {
-    return filters::reconstruct(column(c.channel), u_gnd, u_ref, filters::LinearCharacteristic{c.gain, c.offset});
-  };
-  VectorXd beta_raw = recon(cal.cross.curve), alpha_raw = recon(cal.longitudinal.curve);
-  const VectorXd zeta_l = recon(cal.lever_left.curve), zeta_r = recon(cal.lever_right.curve);
-  const VectorXd temp_amb = recon(cal.pt100_ambient);
-  models::collimate(alpha_raw, beta_raw, models::Collimation{cal.delta_rad, cal.epsilon_rad});
-  models::GaugeGeometry gg;
-  gg.base_m = cal.gauge_base_m;
-  gg.lever_left_m = cal.lever_left.lever_length_m;
-  gg.lever_right_m = cal.lever_right.lever_length_m;
-  gg.nominal_gauge_m = cal.gauge_nominal_mm * 1e-3;
-  gg.calibration_temperature_c = cal.calibration_temperature_c;
-  gg.dilatation_per_c = cal.dilatation_per_c;
-  // Temperature changes slowly; a blunder in the PT100 must not reach the gauge: median-filter it.
-  const VectorXd temp_f = filters::mad_label(temp_amb, cfg.mad).substituted;
-  const auto gauge = models::gauge_from_levers(zeta_l, zeta_r, temp_f, gg, cfg.reference_rail);
+  // Whole-run columns are large (a 3 h run: 0.5 M samples, 4 MB each): the raw voltages, the
+  // lever and PT100 readings and the MAD windows' medians live only in the blocks that need them.
+  VectorXd beta_raw, alpha_raw;
+  models::GaugeColumns gauge;
+  {
+    const VectorXd u_ref = column(cal.reference_channel), u_gnd = column(cal.ground_channel);
+    auto recon = [&](const calibration::Characteristic& c) {
+      return filters::reconstruct(column(c.channel), u_gnd, u_ref, filters::LinearCharacteristic{c.gain, c.offset});
+    };
+    beta_raw = recon(cal.cross.curve), alpha_raw = recon(cal.longitudinal.curve);
+    const VectorXd zeta_l = recon(cal.lever_left.curve), zeta_r = recon(cal.lever_right.curve);
+    models::collimate(alpha_raw, beta_raw, models::Collimation{cal.delta_rad, cal.epsilon_rad});
+    models::GaugeGeometry gg;
+    gg.base_m = cal.gauge_base_m;
+    gg.lever_left_m = cal.lever_left.lever_length_m;
+    gg.lever_right_m = cal.lever_right.lever_length_m;
+    gg.nominal_gauge_m = cal.gauge_nominal_mm * 1e-3;
+    gg.calibration_temperature_c = cal.calibration_temperature_c;
+    gg.dilatation_per_c = cal.dilatation_per_c;
+    // Temperature changes slowly; a blunder in the PT100 must not reach the gauge: median-filter it.
+    const VectorXd temp_f = filters::mad_label(recon(cal.pt100_ambient), cfg.mad).substituted;
+    gauge = models::gauge_from_levers(zeta_l, zeta_r, temp_f, gg, cfg.reference_rail);
+  }
 
   // ---- blunders (5.2)-(5.4) -------------------------------------------------------------------
   report(0.2, "blunders");
-  const auto mad_beta = filters::mad_label(beta_raw, cfg.mad);
-  const auto mad_alpha = filters::mad_label(alpha_raw, cfg.mad);
-  const auto mad_gauge = filters::mad_label(gauge.gauge_m, cfg.mad);
-  auto mask = [](const filters::MadResult& r) {
+  // Labels as masks (1 = good) and counts; the MAD results themselves are not kept.
+  auto mask = [&](const VectorXd& x, size_t& blunders) {
+    const auto r = filters::mad_label(x, cfg.mad);
     std::vector<uint8_t> m(r.label.size());
     for (size_t i = 0; i < m.size(); ++i) m[i] = r.good(i) ? 1 : 0;
+    blunders = r.blunders;
     return m;
   };
-  const auto ok_beta = mask(mad_beta), ok_alpha = mask(mad_alpha), ok_gauge = mask(mad_gauge);
+  size_t blunders_beta = 0, blunders_alpha = 0, blunders_gauge = 0;
+  const auto ok_beta = mask(beta_raw, blunders_beta), ok_alpha = mask(alpha_raw, blunders_alpha),
+             ok_gauge = mask(gauge.gauge_m, blunders_gauge);
 
   // ---- odometer path (4.55) and passes (5.3.2) -------------------------------------------------
   const Eigen::Index no = static_cast<Eigen::Index>(odo_rows.size());
@@ -330,14 +337,15 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
     const double rate_w = cfg.rate_half_window_s;
     const int rate_m = std::max(cfg.prefilter_half_width, static_cast<int>(std::lround(rate_w / dt)));
     const filters::PolyFirSpec d1{rate_m, cfg.prefilter_order, filters::Derivative::First};
-    const VectorXd beta_p = take(beta_raw), alpha_p = take(alpha_raw);
-    // (5.5)-(5.16) low pass with derivative, then (4.36) response time.
-    const VectorXd beta_f = filters::poly_fir_apply(beta_p, dt, val, filters::EdgeMode::Shift, A.valid_beta);
-    const VectorXd beta_d = filters::poly_fir_apply(beta_p, dt, d1, filters::EdgeMode::Shift, A.valid_beta);
-    const VectorXd alpha_f = filters::poly_fir_apply(alpha_p, dt, val, filters::EdgeMode::Shift, A.valid_alpha);
-    const VectorXd alpha_d = filters::poly_fir_apply(alpha_p, dt, d1, filters::EdgeMode::Shift, A.valid_alpha);
-    VectorXd beta_u = models::response_time_correct(beta_f, beta_d, cal.cross.response_time_s);
-    VectorXd alpha_u = models::response_time_correct(alpha_f, alpha_d, cal.longitudinal.response_time_s);
+    // (5.5)-(5.16) low pass with derivative, then (4.36) response time (intermediates scoped).
+    auto undelay = [&](const VectorXd& raw, const std::vector<uint8_t>& ok, double response_time_s) {
+      const VectorXd p = take(raw);
+      return models::response_time_correct(filters::poly_fir_apply(p, dt, val, filters::EdgeMode::Shift, ok),
+                                           filters::poly_fir_apply(p, dt, d1, filters::EdgeMode::Shift, ok),
+                                           response_time_s);
+    };
+    VectorXd beta_u = undelay(beta_raw, A.valid_beta, cal.cross.response_time_s);
+    VectorXd alpha_u = undelay(alpha_raw, A.valid_alpha, cal.longitudinal.response_time_s);
     A.gauge_m = filters::poly_fir_apply(take(gauge.gauge_m), dt, val, filters::EdgeMode::Shift, A.valid_gauge);
     A.centre_y_m = filters::poly_fir_apply(take(gauge.centre_y_m), dt, val, filters::EdgeMode::Shift, A.valid_gauge);
     // Odometer at the ADC instants (5.3.4, local cubic polynomials).
@@ -658,7 +666,7 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
   out.summary["gps_epochs_used"] = gps_used_total;
   out.summary["gps_quality_classes"] = quality_classes;
   out.summary["projection_from_run"] = from_run;
-  out.summary["blunders"] = {{"cant", mad_beta.blunders}, {"gradient", mad_alpha.blunders}, {"gauge", mad_gauge.blunders}};
+  out.summary["blunders"] = {{"cant", blunders_beta}, {"gradient", blunders_alpha}, {"gauge", blunders_gauge}};
   out.summary["observations_used_forward"] = used;
   out.summary["observations_rejected_forward"] = rejected;
   out.summary["worst_time_sigma_us"] = static_cast<double>(worst_sigma.ns()) * 1e-3;
