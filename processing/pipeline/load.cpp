@@ -135,6 +135,11 @@ bool load_run(const std::filesystem::path& dir, RawRun& out, std::string& error,
   uint64_t total = 0;
   uint32_t last_segment = 0;
   log::RecordView v;
+  // Decoded into the same objects every time (decode resizes): no allocation per record.
+  log::AdcFrame frame;
+  log::OdometerSample sample;
+  // Records per type code, named once at the end (not a string and a map look-up per record).
+  std::map<uint16_t, uint64_t> records_by_code;
   while (reader.next(v)) {
     ++total;
     if (progress && v.segment != last_segment) {
@@ -142,7 +147,7 @@ bool load_run(const std::filesystem::path& dir, RawRun& out, std::string& error,
       progress(static_cast<double>(v.segment) / static_cast<double>(nfiles));
     }
     const auto& h = v.header;
-    out.records_by_type[std::string(log::type_name(h.type))]++;
+    ++records_by_code[static_cast<uint16_t>(h.type)];
     switch (h.type) {
       case log::RecordType::RawBytes: {
         int baud = kDefaultGpsBaud;
@@ -156,29 +161,27 @@ bool load_run(const std::filesystem::path& dir, RawRun& out, std::string& error,
         break;
       }
       case log::RecordType::AdcFrame: {
-        log::AdcFrame f;
-        if (!log::AdcFrame::decode(v.payload, f)) break;
+        if (!log::AdcFrame::decode(v.payload, frame)) break;
         if (!out.adc) {
           out.adc = AdcColumns{};
           out.adc->source = h.source;
-          out.adc->volts.resize(f.volts.size());
+          out.adc->volts.resize(frame.volts.size());
         }
-        if (h.source != out.adc->source || f.volts.size() != out.adc->volts.size()) break;
+        if (h.source != out.adc->source || frame.volts.size() != out.adc->volts.size()) break;
         out.adc->t_host.push_back(h.host_time);
-        for (size_t c = 0; c < f.volts.size(); ++c) out.adc->volts[c].push_back(f.volts[c]);
+        for (size_t c = 0; c < frame.volts.size(); ++c) out.adc->volts[c].push_back(frame.volts[c]);
         break;
       }
       case log::RecordType::OdometerSample: {
-        log::OdometerSample s;
-        if (!log::OdometerSample::decode(v.payload, s) || s.wheels.size() < 2) break;
+        if (!log::OdometerSample::decode(v.payload, sample) || sample.wheels.size() < 2) break;
         if (!out.odometer) {
           out.odometer = OdometerColumns{};
           out.odometer->source = h.source;
         }
         if (h.source != out.odometer->source) break;
         out.odometer->t_host.push_back(h.host_time);
-        out.odometer->left.push_back(s.wheels[0]);
-        out.odometer->right.push_back(s.wheels[1]);
+        out.odometer->left.push_back(sample.wheels[0]);
+        out.odometer->right.push_back(sample.wheels[1]);
         break;
       }
       case log::RecordType::PpsEvent: {
@@ -215,6 +218,8 @@ bool load_run(const std::filesystem::path& dir, RawRun& out, std::string& error,
         break;
     }
   }
+  for (const auto& [code, count] : records_by_code)
+    out.records_by_type[std::string(log::type_name(static_cast<log::RecordType>(code)))] += count;
   for (auto& [id, a] : nmea) a.finish();
   out.read_stats = reader.stats();
   if (progress) progress(1.0);
