@@ -32,18 +32,27 @@ void derivative_row(int order, int d, double u, SmallVec& w) {
   }
 }
 
-double median_of(std::vector<double>& v, std::size_t count) {
-  // Median of v[0..count): average of the two middle values for an even count.
-  auto mid = v.begin() + static_cast<std::ptrdiff_t>(count / 2);
-  std::nth_element(v.begin(), mid, v.begin() + static_cast<std::ptrdiff_t>(count));
-  const double upper = *mid;
-  if (count % 2 == 1) return upper;
-  const double lower = *std::max_element(v.begin(), mid);
-  return 0.5 * (lower + upper);
-}
-
 bool usable(std::span<const double> x, std::span<const uint8_t> valid, std::size_t j) {
   return std::isfinite(x[j]) && (valid.empty() || valid[j] != 0);
+}
+
+
+// Sums of s^k (k = 0..2P) into S and of s^k x (k = 0..P) into B over the usable samples of
+// [first, last], s = (u - u0) / h the centred and scaled abscissa.
+template <int P>
+void power_sums(std::span<const double> u, std::span<const double> x, std::span<const uint8_t> valid,
+                std::size_t first, std::size_t last, double u0, double h, double* S, double* B) {
+  double s_acc[2 * P + 1] = {}, b_acc[P + 1] = {};
+  for (std::size_t j = first; j <= last; ++j) {
+    if (!usable(x, valid, j)) continue;
+    const double s = (u[j] - u0) / h;
+    const double xj = x[j];
+    double pw = 1.0;
+    for (int q = 0; q <= P; ++q, pw *= s) s_acc[q] += pw, b_acc[q] += pw * xj;
+    for (int q = P + 1; q <= 2 * P; ++q, pw *= s) s_acc[q] += pw;
+  }
+  for (int q = 0; q <= 2 * P; ++q) S[q] = s_acc[q];
+  for (int q = 0; q <= P; ++q) B[q] = b_acc[q];
 }
 
 }  // namespace
@@ -85,28 +94,47 @@ MadResult mad_label(const Eigen::VectorXd& x, const MadParams& params_in) {
   r.substituted = x;
   r.median = Eigen::VectorXd::Constant(x.size(), kNaN);
   r.mad = Eigen::VectorXd::Constant(x.size(), kNaN);
-  std::vector<double> buf(w), dev(w);
+  // The finite values of the current window [s, e), kept sorted: from one sample to the next the
+  // window gains at most one value and loses at most one, an O(window) insert / erase instead of
+  // two selections per sample.
+  std::vector<double> win;
+  win.reserve(w + 1);
+  std::size_t ws = 0, we = 0;  // the window `win` holds
+  auto add = [&](double v) {
+    if (std::isfinite(v)) win.insert(std::upper_bound(win.begin(), win.end(), v), v);
+  };
+  auto drop = [&](double v) {
+    if (std::isfinite(v)) win.erase(std::lower_bound(win.begin(), win.end(), v));
+  };
   for (std::size_t i = 0; i < n; ++i) {
+    // Full-width window, shifted inwards at the edges.
+    std::size_t s = i >= w / 2 ? i - w / 2 : 0;
+    if (n >= w && s + w > n) s = n - w;
+    const std::size_t e = std::min(n, s + w);
+    for (; we < e; ++we) add(x(static_cast<Eigen::Index>(we)));
+    for (; ws < s; ++ws) drop(x(static_cast<Eigen::Index>(ws)));
     const auto ii = static_cast<Eigen::Index>(i);
     if (!std::isfinite(x(ii))) {
       r.label[i] = SampleLabel::Missing;
       ++r.missing;
       continue;
     }
-    // Full-width window, shifted inwards at the edges.
-    std::size_t s = i >= w / 2 ? i - w / 2 : 0;
-    if (n >= w && s + w > n) s = n - w;
-    const std::size_t e = std::min(n, s + w);
-    std::size_t c = 0;
-    for (std::size_t j = s; j < e; ++j) {
-      const double v = x(static_cast<Eigen::Index>(j));
-      if (std::isfinite(v)) buf[c++] = v;
-    }
+    const std::size_t c = win.size();
     if (c < 3) continue;
-    const double med = median_of(buf, c);
-    // buf was permuted by nth_element, but it still holds the same window values.
-    for (std::size_t j = 0; j < c; ++j) dev[j] = std::fabs(buf[j] - med);
-    const double mad = std::max(median_of(dev, c), p.mad_floor);  // (5.2)
+    // Median: the middle value, or the mean of the two middle values for an even count.
+    const double med = c % 2 == 1 ? win[c / 2] : 0.5 * (win[c / 2 - 1] + win[c / 2]);
+    // Median of |x_j - med| (5.2): the deviations below and above med are each sorted (walking
+    // outwards from med), so a merge of the two up to rank c / 2 gives it.
+    std::size_t lo = static_cast<std::size_t>(std::lower_bound(win.begin(), win.end(), med) - win.begin());
+    std::size_t hi = lo;  // next above: win[hi]; next below: win[lo - 1]
+    double prev = 0.0, cur = 0.0;
+    for (std::size_t rank = 0; rank <= c / 2; ++rank) {
+      prev = cur;
+      const bool take_low = hi >= c || (lo > 0 && med - win[lo - 1] <= win[hi] - med);
+      cur = take_low ? med - win[--lo] : win[hi++] - med;
+    }
+    const double dev_med = c % 2 == 1 ? cur : 0.5 * (prev + cur);
+    const double mad = std::max(dev_med, p.mad_floor);  // (5.2)
     r.median(ii) = med;
     r.mad(ii) = mad;
     const double d = std::fabs(x(ii) - med);  // (5.4)
@@ -167,17 +195,26 @@ double local_poly_eval(std::span<const double> u, std::span<const double> x, std
     ++count;
   }
   if (count < static_cast<std::size_t>(order + 1) || !(h > 0.0) || !std::isfinite(h)) return kNaN;
+  // Normal equations from power sums: A(i, k) = sum s^(i+k), b(i) = sum s^i x (2 order + 1 and
+  // order + 1 scalars per sample instead of an outer product); unrolled per order.
+  double S[2 * kMaxPolyOrder + 1] = {}, B[kMaxPolyOrder + 1] = {};
+  switch (order) {
+    case 0: power_sums<0>(u, x, valid, first, last, u0, h, S, B); break;
+    case 1: power_sums<1>(u, x, valid, first, last, u0, h, S, B); break;
+    case 2: power_sums<2>(u, x, valid, first, last, u0, h, S, B); break;
+    case 3: power_sums<3>(u, x, valid, first, last, u0, h, S, B); break;
+    case 4: power_sums<4>(u, x, valid, first, last, u0, h, S, B); break;
+    case 5: power_sums<5>(u, x, valid, first, last, u0, h, S, B); break;
+    case 6: power_sums<6>(u, x, valid, first, last, u0, h, S, B); break;
+    default: power_sums<7>(u, x, valid, first, last, u0, h, S, B); break;
+  }
+  static_assert(kMaxPolyOrder == 7, "power_sums dispatch covers orders 0..7");
   const int np = order + 1;
-  SmallMat A = SmallMat::Zero(np, np);
-  SmallVec b = SmallVec::Zero(np);
-  SmallVec row(np);
-  for (std::size_t j = first; j <= last; ++j) {
-    if (!usable(x, valid, j)) continue;
-    const double s = (u[j] - u0) / h;  // centred and scaled abscissa
-    double pw = 1.0;
-    for (int q = 0; q < np; ++q, pw *= s) row(q) = pw;
-    A.noalias() += row * row.transpose();
-    b.noalias() += row * x[j];
+  SmallMat A(np, np);
+  SmallVec b(np);
+  for (int i = 0; i < np; ++i) {
+    b(i) = B[i];
+    for (int k = 0; k < np; ++k) A(i, k) = S[i + k];
   }
   const Eigen::LDLT<SmallMat> ldlt(A);
   if (ldlt.info() != Eigen::Success) return kNaN;
@@ -235,13 +272,15 @@ Eigen::VectorXd local_poly_filter(const Eigen::VectorXd& u, const Eigen::VectorX
   const std::size_t n = static_cast<std::size_t>(std::min(u.size(), x.size()));
   Eigen::VectorXd y = Eigen::VectorXd::Constant(static_cast<Eigen::Index>(n), kNaN);
   std::span<const double> us(u.data(), n), xs(x.data(), n);
+  // Prefix count of usable samples: the count of a window in O(1).
+  std::vector<std::size_t> good(n + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) good[i + 1] = good[i] + (usable(xs, valid, i) ? 1 : 0);
   std::size_t lo = 0, hi = 0;
   for (std::size_t i = 0; i < n; ++i) {
     while (lo < i && us[i] - us[lo] > half_window) ++lo;
     if (hi < i) hi = i;
     while (hi + 1 < n && us[hi + 1] - us[i] <= half_window) ++hi;
-    std::size_t count = 0;
-    for (std::size_t j = lo; j <= hi; ++j) count += usable(xs, valid, j) ? 1 : 0;
+    const std::size_t count = good[hi + 1] - good[lo];
     if (count < static_cast<std::size_t>(order + 2)) continue;
     y(static_cast<Eigen::Index>(i)) = local_poly_eval(us, xs, lo, hi, us[i], order, derivative, valid);
   }
