@@ -530,6 +530,9 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
     const bool pps_grid = filters::samples_on_epoch_grid(A.u, u_g, sc.match_tolerance_s);
     sync_methods.push_back(pps_grid ? "convolution (5.18): ADC on the PPS grid" : "local cubic polynomials (5.3.4)");
     for (int iter = 0; iter < n_iter; ++iter) {
+      // The previous solution lives on in `reference`, kappa_adc and tau_gps: free its columns
+      // before the next smoothing allocates its own (the peak memory of a long run).
+      res = {};
       // Cant reading without the centripetal acceleration of the previous solution's curvature.
       for (Eigen::Index i = 0; i < n; ++i) {
         const double ay = models::centripetal_left_m_s2(A.speed_m_s[i], kappa_adc[i]);

@@ -286,34 +286,38 @@ TEST(AbsoluteModel, WheelCurvatureExposesAWrongFix) {
       if (w.suspect[i]) flagged.push_back(at[i]), inside += in_stretch(at[i]) ? 1 : 0;
     return flagged;
   };
-  const SmootherResult a = smooth(e, p), b = smooth(with_kappa, p);
-  ASSERT_TRUE(a.ok && b.ok);
+  const SmootherResult a = smooth(e, p);
+  ASSERT_TRUE(a.ok);
   std::size_t inside_a = 0, inside_b = 0;
-  const auto fa = suspects(e, a, inside_a);
-  const auto fb = suspects(with_kappa, b, inside_b);
+  suspects(e, a, inside_a);
   EXPECT_LE(inside_a, 5u) << "GPS only: the stretch hides in the smoothed track";
-  EXPECT_GE(inside_b, 10u) << "of 20 fixes";
-  // Excluded and smoothed again until the set is stable (as the pipeline does): on the track.
-  const auto all_obs = with_kappa;
-  SmootherResult c = b;
-  std::vector<std::size_t> flagged = fb;
-  for (int round = 0; round < 3; ++round) {
-    with_kappa = all_obs;
-    for (std::size_t k : flagged) with_kappa[k].mask &= static_cast<uint8_t>(~(kObsPosition | kObsHeight));
-    c = smooth(with_kappa, p);
-    ASSERT_TRUE(c.ok);
-    std::size_t in = 0;
-    const auto next = suspects(all_obs, c, in);
-    if (next == flagged) break;
-    flagged = next;
+  // As the pipeline does it: detection smoothings with the fixes de-weighted 3x (the wheels
+  // shape the track), the second without the first one's suspects; then the final smoothing at
+  // full weight without the suspects.
+  auto deweighted = with_kappa;
+  for (auto& o : deweighted) o.var_E_m2 *= 9, o.var_N_m2 *= 9, o.var_H_m2 *= 9;
+  std::vector<std::size_t> flagged;
+  SmootherResult b;
+  for (int round = 0; round < 2; ++round) {
+    auto d = deweighted;
+    for (std::size_t k : flagged) d[k].mask &= static_cast<uint8_t>(~(kObsPosition | kObsHeight));
+    b = smooth(d, p);
+    ASSERT_TRUE(b.ok);
+    flagged = suspects(deweighted, b, inside_b);
   }
-  // Good fixes may go with it, but only next to the stretch (within the test's window, 5 s, plus
-  // the wheels' reach of a few seconds): losing them costs little, losing fixes elsewhere would.
+  EXPECT_GE(inside_b, 15u) << "of 20 fixes";
+  // Good fixes may go with it, but only next to the stretch (the test's window, 5 s, and the
+  // widening by one epoch): losing them costs little, losing fixes elsewhere would.
   std::size_t far = 0;
-  for (std::size_t k : flagged) far += (truth[k].t_s < 140.0 || truth[k].t_s >= 180.0) ? 1 : 0;
   std::string far_t;
-  for (std::size_t k : flagged) far_t += std::to_string(truth[k].t_s) + " ";
+  for (std::size_t k : flagged) {
+    far += (truth[k].t_s < 140.0 || truth[k].t_s >= 180.0) ? 1 : 0;
+    far_t += std::to_string(truth[k].t_s) + " ";
+  }
   EXPECT_EQ(far, 0u) << "of " << flagged.size() << " flagged: " << far_t;
+  for (std::size_t k : flagged) with_kappa[k].mask &= static_cast<uint8_t>(~(kObsPosition | kObsHeight));
+  const SmootherResult c = smooth(with_kappa, p);
+  ASSERT_TRUE(c.ok);
   Rms in_a, in_c;
   for (std::size_t k = 0; k < e.size(); ++k) {
     if (!in_stretch(k)) continue;
