@@ -2,8 +2,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 
 #include "tools/trolley-sim/model/events.hpp"
+#include "tools/trolley-sim/model/track.hpp"
 
 namespace trolley::sim {
 namespace {
@@ -58,8 +60,16 @@ TEST(SimOdometer, CountsMatchRailLengthsForwardAndBackward) {
     }
   }
   // Heading change from chainage 5 to 250: clothoid 60 m to R 300 (0.1 rad), arc 100 m
-  // (1/3 rad), 30 m into the 60 m clothoid back to the straight (0.075 rad).
-  const double dtheta = 0.1 + 100.0 / 300.0 + (30.0 - 7.5) / 300.0;
+  // (1/3 rad), 30 m into the 60 m clothoid back to the straight (0.075 rad) -- plus the slew's:
+  // the wheels roll on the real rails, whose heading differs from the design's by the slew
+  // rate (mm/m = mrad), taken from the track model at both ends.
+  Track track;
+  std::string err;
+  ASSERT_TRUE(track.build(sc, 1, 0.0, 300.0, err)) << err;
+  const double slew_turn = (track.at(250.0).azimuth_rad - track.design().point(250.0).azimuth_rad) -
+                           (track.at(5.0).azimuth_rad - track.design().point(5.0).azimuth_rad);
+  EXPECT_LT(std::fabs(slew_turn), 1e-3);  // a few 0.1 mrad: the slew is millimetres
+  const double dtheta = 0.1 + 100.0 / 300.0 + (30.0 - 7.5) / 300.0 + slew_turn;
   const double half_g = 0.7175, L = 245.0;
   const double r = 0.0625;
   const double left = (L + half_g * dtheta) / (2 * M_PI * r * (1 + 2e-4)) * 8000;

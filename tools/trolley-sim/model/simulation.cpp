@@ -337,7 +337,8 @@ struct Simulation::Impl {
       const MotionState m0 = world.motion().at(t0), m1 = world.motion().at(t1);
       const double ds = m1.chainage_m - m0.chainage_m;
       if (ds != 0) {
-        const double kappa = world.track().design().curvature(0.5 * (m0.chainage_m + m1.chainage_m));
+        // The wheels roll on the real rails: the real axis' curvature, slew included.
+        const double kappa = world.track().attitude_at(0.5 * (m0.chainage_m + m1.chainage_m)).curvature_per_m;
         const double half_g = 0.5e-3 * sc.track.gauge_mm;
         // Left rail is outside in right curves (kappa > 0): longer path.
         const std::array<double, 2> path{ds * (1.0 + kappa * half_g), ds * (1.0 - kappa * half_g)};

@@ -119,10 +119,18 @@ TrackPoint Track::attitude_at(double s) const {
   }
   p.gradient = d.gradient(s) + 1e-3 * lift_rate;
   p.slew_mm = error_mm(err_.slew, slew_, s);
-  const double slew_rate = error_rate(err_.slew, slew_, s);
-  p.curvature_per_m = d.curvature(s);
+  // The real axis' curvature: the design's plus the slew's second derivative (slew and curvature
+  // both positive to the right). The random-walk part is piecewise linear on its grid, so its
+  // second derivative is taken as a central difference of the slope over +-1 m (the profile is
+  // band-limited to >= 3 m wavelengths, which this passes); sinusoids exactly.
+  constexpr double h = 1.0;
+  double slew_dd = (slew_.slope(s + h, grid_s0_, grid_ds_) - slew_.slope(s - h, grid_s0_, grid_ds_)) / (2 * h);
+  for (const Sinusoid& q : err_.slew.sinusoids) {
+    const double k = 2.0 * M_PI / q.wavelength_m;
+    slew_dd -= q.amplitude_mm * k * k * std::sin(k * s + q.phase_rad);
+  }
+  p.curvature_per_m = d.curvature(s) + 1e-3 * slew_dd;
   p.azimuth_rad = 0;  // filled by at()
-  (void)slew_rate;
   p.gauge_mm = d.spec().gauge_mm + error_mm(err_.gauge, gauge_, s);
   return p;
 }

@@ -7,7 +7,7 @@
 //   t_gps_s          GPS time, s since 1980-01-06 (printed to 0.1 ms)
 //   chainage_m       chainage of the trolley (design stationing)
 //   E_m,N_m,H_m      real track axis (design + slew + lift) at the trolley
-//   azimuth_rad      of the real axis; curvature_per_m of the design (right +)
+//   azimuth_rad      of the real axis; curvature_per_m of the real axis (design + slew'', right +)
 //   cant_mm          real cant on the cant base (left rail higher +)
 //   twist_mm_per_m   (cant(s + b/2) - cant(s - b/2)) / b over b = kTwistBase_m, as trolley-process
 //                    writes it (docs/processing-guide.md)
