@@ -1,5 +1,18 @@
 // trolley::estimation — the 13-state absolute model (thesis 5.4.3): EKF forward and backward
 // filters, two-filter and RTS smoothers. See absolute_model.hpp for the equations and deviations.
+//
+// Implementation notes (performance, issue 7):
+// - The gauge s (state 9) is structurally uncoupled: Phi (5.58) has no entry in its row or column,
+//   Gamma's zeta column touches only it, its observation (5.69) only it. Its covariance row and
+//   column therefore stay exactly zero off the diagonal, and the filters carry it as a scalar next
+//   to a dense 12 x 12 covariance of the other states (Cov). Every operation on the 12 x 12 block
+//   is the one on the 13 x 13 matrix with the zero terms left out, in the same order, so the
+//   numbers are the same bit for bit (up to the sign of zeros).
+// - The two-filter smoother needs the backward prediction at every epoch. Instead of storing it
+//   (91 doubles per epoch: 390 MB for 3 h at 50 Hz), the backward pass keeps a checkpoint (state,
+//   covariance, gate counters) every kBlock epochs and the forward pass recomputes one block of
+//   backward predictions at a time from it. The backward filter is deterministic, so the
+//   recomputed predictions are the stored ones exactly.
 #include "processing/estimation/absolute_model.hpp"
 
 #include <Eigen/Cholesky>
@@ -7,8 +20,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <memory>
+
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
 
 namespace trolley::estimation {
 namespace {
@@ -17,7 +35,35 @@ constexpr int N = kStateCount;
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// Phi - I as a short list of (row, col, value): 13 entries for (5.58), up to 4 more for Phi^-1.
+// ---- the reduced covariance ----------------------------------------------------------------------
+
+constexpr int NR = N - 1;  // coupled states: all but the gauge (reduced indices 0..11)
+// Reduced index of each full state (-1: the gauge) and back.
+constexpr int kRed[N] = {0, 1, 2, 3, 4, 5, 6, 7, 8, -1, 9, 10, 11};
+constexpr int kFull[NR] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 10, 11, 12};
+constexpr int red(State s) { return kRed[s]; }
+
+// Covariance of the 13 states: dense 12 x 12 block (column-major) of the coupled states and the
+// gauge variance; the gauge's covariances with the others are zero by construction.
+struct Cov {
+  alignas(64) double m[NR * NR];
+  double gauge;
+  double& operator()(int r, int c) { return m[c * NR + r]; }
+  double operator()(int r, int c) const { return m[c * NR + r]; }
+  double* col(int c) { return m + c * NR; }
+  const double* col(int c) const { return m + c * NR; }
+};
+
+StateMatrix to_full(const Cov& P) {
+  StateMatrix F = StateMatrix::Zero();
+  for (int c = 0; c < NR; ++c)
+    for (int r = 0; r < NR; ++r) F(kFull[r], kFull[c]) = P(r, c);
+  F(kGauge, kGauge) = P.gauge;
+  return F;
+}
+
+// Phi - I as a short list of (row, col, value) in reduced indices: 13 entries for (5.58), up to
+// 4 more for Phi^-1.
 struct Sparse {
   int n = 0;
   int r[32];
@@ -31,12 +77,14 @@ struct Sparse {
   }
 };
 
-// Gamma (5.78) columns, sparse: per column the rows and values, and the column's variance.
+// Gamma (5.78) columns, sparse: per column the rows (reduced) and values, and the column's
+// variance. Column 4 (zeta) acts on the gauge alone: its value is kept in gauge_v.
 struct SparseGamma {
   int n[7] = {};
   int r[7][6];
   double v[7][6];
   double q[7] = {};
+  double gauge_v = 0.0;
   void add(int col, int row, double val) {
     r[col][n[col]] = row;
     v[col][n[col]] = val;
@@ -64,19 +112,19 @@ void linearise(const StateVector& x, double dt, const AbsoluteModelParams& p, Li
   f(kHeight) += v * sa * dt;                                   // (5.55)
   Sparse& M = L.M;  // (5.58)-(5.64)
   M.n = 0;
-  M.add(kEasting, kSpeed, st * dt + v * kap * ct * dt2);
-  M.add(kEasting, kAzimuth, v * ct * dt - 0.5 * v * v * kap * st * dt2);
-  M.add(kEasting, kCurvature, 0.5 * v * v * ct * dt2);
-  M.add(kNorthing, kSpeed, ct * dt - v * kap * st * dt2);
-  M.add(kNorthing, kAzimuth, -v * st * dt - 0.5 * v * v * kap * ct * dt2);
-  M.add(kNorthing, kCurvature, -0.5 * v * v * st * dt2);
-  M.add(kChainage, kSpeed, dt);
-  M.add(kAzimuth, kSpeed, kap * dt);
-  M.add(kAzimuth, kCurvature, v * dt);
-  M.add(kCantAngle, kSpeed, np * dt);
-  M.add(kCantAngle, kCantRate, v * dt);
-  M.add(kHeight, kSpeed, sa * dt);
-  M.add(kHeight, kGradient, v * ca * dt);
+  M.add(red(kEasting), red(kSpeed), st * dt + v * kap * ct * dt2);
+  M.add(red(kEasting), red(kAzimuth), v * ct * dt - 0.5 * v * v * kap * st * dt2);
+  M.add(red(kEasting), red(kCurvature), 0.5 * v * v * ct * dt2);
+  M.add(red(kNorthing), red(kSpeed), ct * dt - v * kap * st * dt2);
+  M.add(red(kNorthing), red(kAzimuth), -v * st * dt - 0.5 * v * v * kap * ct * dt2);
+  M.add(red(kNorthing), red(kCurvature), -0.5 * v * v * st * dt2);
+  M.add(red(kChainage), red(kSpeed), dt);
+  M.add(red(kAzimuth), red(kSpeed), kap * dt);
+  M.add(red(kAzimuth), red(kCurvature), v * dt);
+  M.add(red(kCantAngle), red(kSpeed), np * dt);
+  M.add(red(kCantAngle), red(kCantRate), v * dt);
+  M.add(red(kHeight), red(kSpeed), sa * dt);
+  M.add(red(kHeight), red(kGradient), v * ca * dt);
   // Gamma (re-derived (5.78), see header) and Q (5.76) scaled to the reference interval.
   SparseGamma& G = L.G;
   for (int c = 0; c < 7; ++c) G.n[c] = 0;
@@ -84,68 +132,86 @@ void linearise(const StateVector& x, double dt, const AbsoluteModelParams& p, Li
   const double scale = p.reference_interval_s > 0.0 && adt > 0.0 ? p.reference_interval_s / adt : 1.0;
   const ProcessNoise& q = p.process;
   const double vdt = v * dt;
-  G.add(0, kEasting, 0.5 * st * dt2);
-  G.add(0, kNorthing, 0.5 * ct * dt2);
-  G.add(0, kChainage, 0.5 * dt2);
-  G.add(0, kSpeed, dt);
-  G.add(0, kAzimuth, 0.5 * kap * dt2);
-  G.add(0, kHeight, 0.5 * sa * dt2);
+  G.add(0, red(kEasting), 0.5 * st * dt2);
+  G.add(0, red(kNorthing), 0.5 * ct * dt2);
+  G.add(0, red(kChainage), 0.5 * dt2);
+  G.add(0, red(kSpeed), dt);
+  G.add(0, red(kAzimuth), 0.5 * kap * dt2);
+  G.add(0, red(kHeight), 0.5 * sa * dt2);
   G.q[0] = q.tangential_accel_m_s2 * q.tangential_accel_m_s2 * scale;
-  G.add(1, kEasting, ct * v * v * v * dt3 / 6.0);
-  G.add(1, kNorthing, -st * v * v * v * dt3 / 6.0);
-  G.add(1, kAzimuth, 0.5 * v * v * dt2);
-  G.add(1, kCurvature, vdt);
+  G.add(1, red(kEasting), ct * v * v * v * dt3 / 6.0);
+  G.add(1, red(kNorthing), -st * v * v * v * dt3 / 6.0);
+  G.add(1, red(kAzimuth), 0.5 * v * v * dt2);
+  G.add(1, red(kCurvature), vdt);
   G.q[1] = q.curvature_rate_per_m2 * q.curvature_rate_per_m2 * scale;
-  G.add(2, kCantAngle, 0.5 * v * v * dt2);
-  G.add(2, kCantRate, vdt);
+  G.add(2, red(kCantAngle), 0.5 * v * v * dt2);
+  G.add(2, red(kCantRate), vdt);
   G.q[2] = q.cant_second_derivative_rad_m2 * q.cant_second_derivative_rad_m2 * scale;
-  G.add(3, kOdometerScale, vdt);
+  G.add(3, red(kOdometerScale), vdt);
   G.q[3] = p.fix_odometer_scale ? 0.0 : q.odometer_scale_rate_per_m * q.odometer_scale_rate_per_m * scale;
-  G.add(4, kGauge, vdt);
+  G.gauge_v = vdt;  // zeta: s += v dt
   G.q[4] = q.gauge_rate_m_per_m * q.gauge_rate_m_per_m * scale;
-  G.add(5, kHeight, 0.5 * v * v * ca * dt2);
-  G.add(5, kGradient, vdt);
+  G.add(5, red(kHeight), 0.5 * v * v * ca * dt2);
+  G.add(5, red(kGradient), vdt);
   G.q[5] = q.vertical_curvature_per_m * q.vertical_curvature_per_m * scale;
-  G.add(6, kGradientOffset, vdt);
+  G.add(6, red(kGradientOffset), vdt);
   G.q[6] = p.fix_gradient_offset ? 0.0 : q.gradient_offset_rate_rad_m * q.gradient_offset_rate_rad_m * scale;
 }
 
-// P := (I + M) P (I + M)^T, exploiting the sparsity of M.
-void congruence(StateMatrix& P, const Sparse& M) {
-  StateMatrix A = P;
-  for (int e = 0; e < M.n; ++e) A.row(M.r[e]) += M.v[e] * P.row(M.c[e]);
-  P = A;
-  for (int e = 0; e < M.n; ++e) P.col(M.r[e]) += M.v[e] * A.col(M.c[e]);
+// P := (I + M) P (I + M)^T, exploiting the sparsity of M: rows of A = (I + M) P, then columns of
+// A (I + M)^T. The gauge is untouched (M has no entry in its row or column).
+void congruence(Cov& P, const Sparse& M) {
+  alignas(64) double A[NR * NR];
+  std::memcpy(A, P.m, sizeof A);
+  for (int e = 0; e < M.n; ++e) {
+    const int r = M.r[e], c = M.c[e];
+    const double v = M.v[e];
+    for (int j = 0; j < NR; ++j) A[j * NR + r] += v * P.m[j * NR + c];
+  }
+  std::memcpy(P.m, A, sizeof A);
+  for (int e = 0; e < M.n; ++e) {
+    double* __restrict dst = P.col(M.r[e]);
+    const double* __restrict src = A + M.c[e] * NR;
+    const double v = M.v[e];
+    for (int i = 0; i < NR; ++i) dst[i] += v * src[i];
+  }
 }
 
-void add_process_noise(StateMatrix& P, const SparseGamma& G) {
+void add_process_noise(Cov& P, const SparseGamma& G) {
   // Gamma Q Gamma^T, one column of Gamma at a time (Q is diagonal (5.76)).
-  double* d = P.data();
   for (int c = 0; c < 7; ++c) {
     const double q = G.q[c];
+    if (c == 4) {  // zeta: the gauge alone
+      if (q != 0.0) P.gauge += q * G.gauge_v * G.gauge_v;
+      continue;
+    }
     const int n = G.n[c];
     if (q == 0.0 || n == 0) continue;
     int rr[6];
     double vv[6];
     for (int a = 0; a < n; ++a) rr[a] = G.r[c][a], vv[a] = G.v[c][a];
     for (int a = 0; a < n; ++a)
-      for (int b = 0; b < n; ++b) d[rr[a] + N * rr[b]] += q * vv[a] * vv[b];
+      for (int b = 0; b < n; ++b) P.m[rr[a] + NR * rr[b]] += q * vv[a] * vv[b];
   }
 }
 
-void symmetrise(StateMatrix& P) {  // (5.30)-(5.31), in place
+void symmetrise(Cov& P) {  // (5.30)-(5.31), in place
+  for (int j = 0; j < NR; ++j)
+    for (int i = 0; i < j; ++i) P(i, j) = P(j, i) = 0.5 * (P(i, j) + P(j, i));
+}
+void symmetrise(StateMatrix& P) {
   for (int j = 0; j < N; ++j)
     for (int i = 0; i < j; ++i) P(i, j) = P(j, i) = 0.5 * (P(i, j) + P(j, i));
 }
 
 // (I + M)^-1 - I = -M + M^2 (M is nilpotent with M^3 = 0 for (5.58)).
 Sparse inverse_of(const Sparse& M) {
-  Sparse R;
-  for (int e = 0; e < M.n; ++e) R.add(M.r[e], M.c[e], -M.v[e]);
+  Sparse S;
+  for (int e = 0; e < M.n; ++e) S.add(M.r[e], M.c[e], -M.v[e]);
   for (int a = 0; a < M.n; ++a)
     for (int b = 0; b < M.n; ++b)
-      if (M.c[a] == M.r[b] && R.n < 32) R.add(M.r[a], M.c[b], M.v[a] * M.v[b]);
-  return R;
+      if (M.c[a] == M.r[b] && S.n < 32) S.add(M.r[a], M.c[b], M.v[a] * M.v[b]);
+  return S;
 }
 
 double wrap_pi(double a);
@@ -161,7 +227,7 @@ StateVector deviation(const StateVector& a, const StateVector& b) {
 
 StateVector apply(const Sparse& M, const StateVector& d) {  // (I + M) d
   StateVector out = d;
-  for (int e = 0; e < M.n; ++e) out(M.r[e]) += M.v[e] * d(M.c[e]);
+  for (int e = 0; e < M.n; ++e) out(kFull[M.r[e]]) += M.v[e] * d(kFull[M.c[e]]);
   return out;
 }
 
@@ -173,29 +239,46 @@ double wrap_pi(double a) {
 
 // ---- measurement updates ---------------------------------------------------------------------
 
-// Joseph form (5.29) for one scalar observation with sparse row h:
+// Joseph form (5.29) for one scalar observation with sparse row h on the coupled states (reduced
+// indices idx):
 //   P+ = (I - K h^T) P (I - K h^T)^T + K r K^T.
 // With u = P h, A = (I - K h^T) P = P - K u^T and w = A h = u - K (h^T u), the product is
 //   P+_ij = P_ij - K_i u_j - w_i K_j + r K_i K_j,
-// evaluated on the upper triangle and mirrored, so the result is exactly symmetric ((5.31) holds
-// by construction). O(n^2), no temporaries.
-void joseph_scalar(StateVector& x, StateMatrix& P, const int* idx, const double* h, int nh, double innov, double r,
+// taken from the upper triangle and mirrored, so the result is exactly symmetric ((5.31) holds
+// by construction). The whole columns are evaluated (straight vector loops) and the lower
+// triangle is then overwritten by the mirror. O(n^2), no temporaries. The gauge is untouched (its
+// u and K entries are zero).
+void joseph_scalar(StateVector& x, Cov& P, const int* idx, const double* h, int nh, double innov, double r,
                    double s) {
-  double u[N], K[N], w[N];
-  for (int i = 0; i < N; ++i) {
+  alignas(64) double u[NR], K[NR], w[NR];
+  for (int i = 0; i < NR; ++i) {
     double acc = 0.0;
-    for (int j = 0; j < nh; ++j) acc += h[j] * P(i, idx[j]);
+    for (int j = 0; j < nh; ++j) acc += h[j] * P.m[idx[j] * NR + i];
     u[i] = acc;
   }
   double hu = 0.0;
   for (int j = 0; j < nh; ++j) hu += h[j] * u[idx[j]];
-  for (int i = 0; i < N; ++i) {
+  for (int i = 0; i < NR; ++i) {
     K[i] = u[i] / s;
-    x(i) += K[i] * innov;
+    x(kFull[i]) += K[i] * innov;
   }
-  for (int i = 0; i < N; ++i) w[i] = u[i] - K[i] * hu;
-  for (int j = 0; j < N; ++j)
-    for (int i = 0; i <= j; ++i) P(i, j) = P(j, i) = P(i, j) - K[i] * u[j] - w[i] * K[j] + r * K[i] * K[j];
+  for (int i = 0; i < NR; ++i) w[i] = u[i] - K[i] * hu;
+  for (int j = 0; j < NR; ++j) {
+    double* __restrict c = P.col(j);
+    const double uj = u[j], kj = K[j];
+    for (int i = 0; i < NR; ++i) c[i] = c[i] - K[i] * uj - w[i] * kj + r * K[i] * kj;
+  }
+  for (int j = 0; j < NR; ++j)
+    for (int i = 0; i < j; ++i) P.m[i * NR + j] = P.m[j * NR + i];
+}
+
+// The same for the gauge observation (5.69), h = 1 on the gauge alone: only the scalar changes.
+void joseph_gauge(StateVector& x, Cov& P, double innov, double r, double s) {
+  const double u = P.gauge, hu = u;
+  const double K = u / s;
+  x(kGauge) += K * innov;
+  const double w = u - K * hu;
+  P.gauge = P.gauge - K * u - w * K + r * K * K;
 }
 
 struct GateState {
@@ -244,28 +327,45 @@ void count(UpdateContext& c, uint8_t bit, Verdict v, uint8_t& used, uint8_t& rej
   }
 }
 
-// One scalar group: innovation, gate, Joseph update.
-void scalar_group(UpdateContext& c, StateVector& x, StateMatrix& P, uint8_t bit, const int* idx, const double* h, int nh,
-                  double innov, double sigma, uint8_t& used, uint8_t& rejected) {
+// Innovation statistics of an accepted observation group (see InnovationStats).
+void record_innovation(UpdateContext& c, uint8_t bit, double z, double d2, int dof) {
+  InnovationStats& s = c.stats->innovation[bit_index(bit)];
+  ++s.count;
+  s.sum_z += z;
+  s.sum_d2_per_dof += d2 / dof;
+}
+
+// One scalar group: innovation, gate, Joseph update. idx are reduced indices; gauge = the gauge
+// observation (its own scalar).
+void scalar_group(UpdateContext& c, StateVector& x, Cov& P, uint8_t bit, const int* idx, const double* h, int nh,
+                  double innov, double sigma, uint8_t& used, uint8_t& rejected, bool gauge = false) {
   if (!std::isfinite(innov) || !(sigma > 0.0) || !std::isfinite(sigma)) return;
   const double r = sigma * sigma;
   double hph = 0.0;
-  for (int a = 0; a < nh; ++a)
-    for (int b = 0; b < nh; ++b) hph += h[a] * P(idx[a], idx[b]) * h[b];
+  if (gauge) {
+    hph = P.gauge;
+  } else {
+    for (int a = 0; a < nh; ++a)
+      for (int b = 0; b < nh; ++b) hph += h[a] * P(idx[a], idx[b]) * h[b];
+  }
   const double s = hph + r;
-  const Verdict v = gate(c.p->gating, c.gate, bit_index(bit), innov * innov / s, 1);
+  const double d2 = innov * innov / s;
+  const Verdict v = gate(c.p->gating, c.gate, bit_index(bit), d2, 1);
   count(c, bit, v, used, rejected);
-  if (v != Verdict::Reject) joseph_scalar(x, P, idx, h, nh, innov, r, s);
+  if (v == Verdict::Reject) return;
+  record_innovation(c, bit, innov / std::sqrt(s), d2, 1);
+  if (gauge) joseph_gauge(x, P, innov, r, s);
+  else joseph_scalar(x, P, idx, h, nh, innov, r, s);
 }
 
-void update_epoch(UpdateContext& c, const EpochObservations& o, StateVector& x, StateMatrix& P, const StateVector* ref,
+void update_epoch(UpdateContext& c, const EpochObservations& o, StateVector& x, Cov& P, const StateVector* ref,
                   uint8_t& used, uint8_t& rejected) {
   const AbsoluteModelParams& p = *c.p;
   used = rejected = 0;
   // Position block (5.65), (5.66), (5.70) with the covariance (5.74).
   const bool has_pos = (o.mask & kObsPosition) != 0, has_h = (o.mask & kObsHeight) != 0;
   if (has_pos || has_h) {
-    int idx[3];
+    int idx[3], ridx[3];
     double z[3];
     int m = 0;
     if (has_pos) {
@@ -273,7 +373,8 @@ void update_epoch(UpdateContext& c, const EpochObservations& o, StateVector& x, 
       idx[m] = kNorthing, z[m++] = o.N_m;
     }
     if (has_h) idx[m] = kHeight, z[m++] = o.H_m;
-    Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+    for (int a = 0; a < m; ++a) ridx[a] = kRed[idx[a]];
+    Eigen::Matrix3d Rc = Eigen::Matrix3d::Identity();
     double var[3] = {o.var_E_m2, o.var_N_m2, o.var_H_m2};
     int vi[3];
     m = 0;
@@ -285,9 +386,9 @@ void update_epoch(UpdateContext& c, const EpochObservations& o, StateVector& x, 
     bool ok = true;
     for (int a = 0; a < m; ++a) {
       ok = ok && var[vi[a]] > 0.0 && std::isfinite(var[vi[a]]) && std::isfinite(z[a]);
-      for (int b = 0; b < m; ++b) R(a, b) = cov[vi[a]][vi[b]];
+      for (int b = 0; b < m; ++b) Rc(a, b) = cov[vi[a]][vi[b]];
     }
-    const auto Rm = R.topLeftCorner(m, m);
+    const auto Rm = Rc.topLeftCorner(m, m);
     Eigen::LLT<Eigen::Matrix3d> llt_r;
     Eigen::Matrix3d Rfull = Eigen::Matrix3d::Identity();
     Rfull.topLeftCorner(m, m) = Rm;
@@ -298,7 +399,7 @@ void update_epoch(UpdateContext& c, const EpochObservations& o, StateVector& x, 
       for (int a = 0; a < m; ++a) nu(a) = z[a] - x(idx[a]);
       Eigen::Matrix3d S = Eigen::Matrix3d::Identity();
       for (int a = 0; a < m; ++a)
-        for (int b = 0; b < m; ++b) S(a, b) = P(idx[a], idx[b]) + Rm(a, b);
+        for (int b = 0; b < m; ++b) S(a, b) = P(ridx[a], ridx[b]) + Rm(a, b);
       const Eigen::LLT<Eigen::Matrix3d> llt_s(S);
       const double d2 = llt_s.info() == Eigen::Success ? nu.dot(llt_s.solve(nu)) : kInf;
       const uint8_t bit = has_pos ? kObsPosition : kObsHeight;
@@ -310,6 +411,8 @@ void update_epoch(UpdateContext& c, const EpochObservations& o, StateVector& x, 
         else ++c.stats->used[hi], used |= kObsHeight;
       }
       if (v != Verdict::Reject) {
+        // A height alone is a scalar group: nu / sqrt(S) is defined.
+        record_innovation(c, bit, has_pos ? 0.0 : nu(0) / std::sqrt(S(0, 0)), d2, m);
         // Decorrelate with L^-1 (R = L L^T): rows of L^-1 H, unit variance, processed in turn.
         const Eigen::Matrix3d L = llt_r.matrixL();
         const Eigen::Matrix3d Li = L.triangularView<Eigen::Lower>().solve(Eigen::Matrix3d::Identity());
@@ -323,8 +426,8 @@ void update_epoch(UpdateContext& c, const EpochObservations& o, StateVector& x, 
           }
           double hph = 0.0;
           for (int i = 0; i <= a; ++i)
-            for (int j = 0; j <= a; ++j) hph += h[i] * P(idx[i], idx[j]) * h[j];
-          joseph_scalar(x, P, idx, h, a + 1, innov, 1.0, hph + 1.0);
+            for (int j = 0; j <= a; ++j) hph += h[i] * P(ridx[i], ridx[j]) * h[j];
+          joseph_scalar(x, P, ridx, h, a + 1, innov, 1.0, hph + 1.0);
         }
       }
     }
@@ -332,7 +435,7 @@ void update_epoch(UpdateContext& c, const EpochObservations& o, StateVector& x, 
   // Odometer (5.67): l_odo = l0 + mu (l - l0), linearised at the estimate or the reference.
   if (o.mask & kObsOdometer) {
     const StateVector& lp = ref ? *ref : x;
-    const int idx[2] = {kChainage, kOdometerScale};
+    const int idx[2] = {red(kChainage), red(kOdometerScale)};
     const double h[2] = {lp(kOdometerScale), lp(kChainage) - c.l0};
     double pred = c.l0 + lp(kOdometerScale) * (lp(kChainage) - c.l0);
     if (ref) pred += h[0] * (x(kChainage) - lp(kChainage)) + h[1] * (x(kOdometerScale) - lp(kOdometerScale));
@@ -340,19 +443,17 @@ void update_epoch(UpdateContext& c, const EpochObservations& o, StateVector& x, 
     scalar_group(c, x, P, kObsOdometer, idx, h, 2, o.odometer_m - pred, sg, used, rejected);
   }
   if (o.mask & kObsCant) {  // (5.68)
-    const int idx[1] = {kCantAngle};
+    const int idx[1] = {red(kCantAngle)};
     const double h[1] = {1.0};
     const double sg = o.sigma_beta_rad > 0 ? o.sigma_beta_rad : p.noise.beta_rad;
     scalar_group(c, x, P, kObsCant, idx, h, 1, o.beta_rad - x(kCantAngle), sg, used, rejected);
   }
   if (o.mask & kObsGauge) {  // (5.69)
-    const int idx[1] = {kGauge};
-    const double h[1] = {1.0};
     const double sg = o.sigma_gauge_m > 0 ? o.sigma_gauge_m : p.noise.gauge_m;
-    scalar_group(c, x, P, kObsGauge, idx, h, 1, o.gauge_m - x(kGauge), sg, used, rejected);
+    scalar_group(c, x, P, kObsGauge, nullptr, nullptr, 0, o.gauge_m - x(kGauge), sg, used, rejected, true);
   }
   if (o.mask & kObsGradient) {  // (5.71)
-    const int idx[2] = {kGradient, kGradientOffset};
+    const int idx[2] = {red(kGradient), red(kGradientOffset)};
     const double h[2] = {1.0, -1.0};
     const double sg = o.sigma_alpha_rad > 0 ? o.sigma_alpha_rad : p.noise.gradient_rad;
     scalar_group(c, x, P, kObsGradient, idx, h, 2, o.alpha_rad - (x(kGradient) - x(kGradientOffset)), sg, used,
@@ -363,7 +464,7 @@ void update_epoch(UpdateContext& c, const EpochObservations& o, StateVector& x, 
 // ---- propagation -----------------------------------------------------------------------------
 
 // Forward step k-1 -> k over dt > 0. With a reference (at k-1) the prediction is linear about it.
-void predict_forward(StateVector& x, StateMatrix& P, double dt, const AbsoluteModelParams& p, const StateVector* ref,
+void predict_forward(StateVector& x, Cov& P, double dt, const AbsoluteModelParams& p, const StateVector* ref,
                      Linearisation& L) {
   if (ref) {
     linearise(*ref, dt, p, L);
@@ -379,7 +480,7 @@ void predict_forward(StateVector& x, StateMatrix& P, double dt, const AbsoluteMo
 
 // Backward step k+1 -> k (dt = t_{k+1} - t_k > 0): x_k = f^-1(x_{k+1}) (5.36), covariance with
 // Phi := Phi^-1, Gamma := -Phi^-1 Gamma (5.34)-(5.35). ref = reference state at k.
-void predict_backward(StateVector& x, StateMatrix& P, double dt, const AbsoluteModelParams& p, const StateVector* ref,
+void predict_backward(StateVector& x, Cov& P, double dt, const AbsoluteModelParams& p, const StateVector* ref,
                       Linearisation& L) {
   if (ref) {
     linearise(*ref, dt, p, L);
@@ -403,18 +504,18 @@ void predict_backward(StateVector& x, StateMatrix& P, double dt, const AbsoluteM
   symmetrise(P);
 }
 
-// Cholesky A = L L^T of a symmetric positive definite 13 x 13 matrix (lower triangle of L in a
+// Cholesky A = L L^T of a symmetric positive definite 12 x 12 matrix (lower triangle of L in a
 // plain array, row-major) -- small loops beat the generic blocked paths at this size.
-bool cholesky13(const StateMatrix& A, double L[N][N]) {
-  for (int j = 0; j < N; ++j) {
-    double d = A(j, j);
+bool cholesky12(const double* A, double L[NR][NR]) {
+  for (int j = 0; j < NR; ++j) {
+    double d = A[j * NR + j];
     for (int k = 0; k < j; ++k) d -= L[j][k] * L[j][k];
     if (!(d > 0.0)) return false;
     const double ljj = std::sqrt(d);
     L[j][j] = ljj;
     const double inv = 1.0 / ljj;
-    for (int i = j + 1; i < N; ++i) {
-      double a = A(i, j);
+    for (int i = j + 1; i < NR; ++i) {
+      double a = A[j * NR + i];
       for (int k = 0; k < j; ++k) a -= L[i][k] * L[j][k];
       L[i][j] = a * inv;
     }
@@ -422,23 +523,30 @@ bool cholesky13(const StateMatrix& A, double L[N][N]) {
   return true;
 }
 // Solves L y = b in place.
-void forward_subst(const double L[N][N], double* b) {
-  for (int i = 0; i < N; ++i) {
+void forward_subst(const double L[NR][NR], double* b) {
+  for (int i = 0; i < NR; ++i) {
     double a = b[i];
     for (int k = 0; k < i; ++k) a -= L[i][k] * b[k];
     b[i] = a / L[i][i];
   }
 }
 // Solves L^T y = b in place.
-void backward_subst(const double L[N][N], double* b) {
-  for (int i = N - 1; i >= 0; --i) {
+void backward_subst(const double L[NR][NR], double* b) {
+  for (int i = NR - 1; i >= 0; --i) {
     double a = b[i];
-    for (int k = i + 1; k < N; ++k) a -= L[k][i] * b[k];
+    for (int k = i + 1; k < NR; ++k) a -= L[k][i] * b[k];
     b[i] = a / L[i][i];
   }
 }
 
 // Sets the rows / columns of held states to zero.
+void hold(Cov& P, const AbsoluteModelParams& p) {
+  for (int i : {red(kOdometerScale), red(kGradientOffset)}) {
+    const bool fixed = i == red(kOdometerScale) ? p.fix_odometer_scale : p.fix_gradient_offset;
+    if (!fixed) continue;
+    for (int j = 0; j < NR; ++j) P(i, j) = P(j, i) = 0.0;
+  }
+}
 void hold(StateMatrix& P, const AbsoluteModelParams& p) {
   for (int i : {static_cast<int>(kOdometerScale), static_cast<int>(kGradientOffset)}) {
     const bool fixed = i == kOdometerScale ? p.fix_odometer_scale : p.fix_gradient_offset;
@@ -448,8 +556,11 @@ void hold(StateMatrix& P, const AbsoluteModelParams& p) {
   }
 }
 
-StateMatrix prior(const StateSigma& s, const AbsoluteModelParams& p) {
-  StateMatrix P = s.cwiseProduct(s).asDiagonal();
+Cov prior(const StateSigma& s, const AbsoluteModelParams& p) {
+  Cov P;
+  std::fill(P.m, P.m + NR * NR, 0.0);
+  for (int i = 0; i < NR; ++i) P(i, i) = s(kFull[i]) * s(kFull[i]);
+  P.gauge = s(kGauge) * s(kGauge);
   hold(P, p);
   return P;
 }
@@ -460,19 +571,11 @@ void unmask(StateMatrix& A, const AbsoluteModelParams& p) {
   if (p.fix_gradient_offset) A(kGradientOffset, kGradientOffset) = 1.0;
 }
 
+void write_sigma(const Cov& P, double* __restrict out) {  // sqrt of the diagonal, full order
+  for (int i = 0; i < NR; ++i) out[kFull[i]] = std::sqrt(std::max(P(i, i), 0.0));
+  out[kGauge] = std::sqrt(std::max(P.gauge, 0.0));
+}
 StateVector sigma_of(const StateMatrix& P) { return P.diagonal().cwiseMax(0.0).cwiseSqrt(); }
-
-void pack(const StateMatrix& P, double* out) {
-  int k = 0;
-  for (int j = 0; j < N; ++j)
-    for (int i = 0; i <= j; ++i) out[k++] = P(i, j);
-}
-void unpack(const double* in, StateMatrix& P) {
-  int k = 0;
-  for (int j = 0; j < N; ++j)
-    for (int i = 0; i <= j; ++i) P(i, j) = P(j, i) = in[k++];
-}
-constexpr int kPacked = N * (N + 1) / 2;
 
 bool check_epochs(std::span<const EpochObservations> e, SmootherResult& r) {
   if (e.empty()) {
@@ -493,9 +596,23 @@ double odometer_origin(std::span<const EpochObservations> e) {
   return 0.0;
 }
 
+// Asks the kernel for transparent huge pages on a large fresh buffer before it is first touched:
+// with 4 KiB pages the first touch of the output columns (6 x 13 doubles per epoch, 340 MB for
+// 3 h at 50 Hz) costs as much as the filtering itself. Only a hint; without it nothing changes.
+void advise_huge_pages([[maybe_unused]] void* data, [[maybe_unused]] std::size_t bytes) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
+  const auto begin = (reinterpret_cast<std::uintptr_t>(data) + kHuge - 1) & ~(kHuge - 1);
+  const auto end = (reinterpret_cast<std::uintptr_t>(data) + bytes) & ~(kHuge - 1);
+  if (end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+#endif
+}
+
 void allocate(Estimates& est, std::size_t n) {
-  est.x.resize(N, static_cast<Eigen::Index>(n));
+  est.x.resize(N, static_cast<Eigen::Index>(n));  // not value-initialised: every column is written
   est.sigma.resize(N, static_cast<Eigen::Index>(n));
+  advise_huge_pages(est.x.data(), sizeof(double) * N * n);
+  advise_huge_pages(est.sigma.data(), sizeof(double) * N * n);
 }
 
 void compute_gaps(std::span<const EpochObservations> e, SmootherResult& r) {
@@ -527,9 +644,37 @@ struct Runner {
   const StateVector* ref(std::size_t k) const { return opt.reference.size() == e.size() ? &opt.reference[k] : nullptr; }
 };
 
-// The backward filter; stores its a-posteriori estimates and, when pred_packed is given, its
-// predictions (state and packed covariance) at every epoch.
-void run_backward(const Runner& R, SmootherResult& res, std::vector<StateVector>* pred_x, double* pred_P) {
+// ---- backward filter with checkpoints ------------------------------------------------------------
+
+// Epochs per block of recomputed backward predictions: 256 x (13 + 145) doubles = 320 KB, which
+// stays in the L2 cache between the recomputation and its use; the checkpoints cost 1.5 KB per
+// block (2 MB for 3 h at 50 Hz).
+constexpr std::size_t kBlock = 256;
+
+// The backward filter's state at the top of one epoch's step (before the prediction to it).
+struct BackwardCheckpoint {
+  StateVector x;
+  Cov P;
+  GateState gate;
+};
+
+// One backward epoch k: prediction from k+1 (none at the last epoch), then the update. When
+// pred_x is given the prediction is written there.
+void backward_epoch(const Runner& R, UpdateContext& ctx, std::size_t k, StateVector& x, Cov& P, Linearisation& L,
+                    uint8_t& used, uint8_t& rejected, StateVector* pred_x, Cov* pred_P) {
+  if (k + 1 < R.e.size()) {
+    const double dt = (R.e[k + 1].t - R.e[k].t).seconds();
+    if (dt > 0.0) predict_backward(x, P, dt, R.p, R.ref(k), L);
+    hold(P, R.p);
+  }
+  if (pred_x) *pred_x = x, *pred_P = P;
+  update_epoch(ctx, R.e[k], x, P, R.ref(k), used, rejected);
+  hold(P, R.p);
+}
+
+// The backward filter; stores its a-posteriori estimates and, when checkpoints is given, the
+// state at the top of every block (block b covers epochs [b kBlock, min((b + 1) kBlock, n))).
+void run_backward(const Runner& R, SmootherResult& res, std::vector<BackwardCheckpoint>* checkpoints) {
   const std::size_t n = R.e.size();
   UpdateContext ctx{&R.p, &res.backward_stats, {}, R.l0};
   StateVector x = R.opt.initial_backward.size() == 1 ? R.opt.initial_backward[0]
@@ -538,30 +683,38 @@ void run_backward(const Runner& R, SmootherResult& res, std::vector<StateVector>
   if (R.p.fix_gradient_offset) x(kGradientOffset) = R.p.gradient_offset_rad;
   // Linearised about a reference the filter is linear and may start diffuse; as an EKF it needs
   // a weak prior on the states that enter nonlinearly (see default_backward_ekf_sigma).
-  StateMatrix P = prior(R.ref(n - 1) ? R.p.diffuse_sigma : R.p.backward_ekf_sigma, R.p);
+  Cov P = prior(R.ref(n - 1) ? R.p.diffuse_sigma : R.p.backward_ekf_sigma, R.p);
   Linearisation L;
   res.backward_used.assign(n, 0);
   res.backward_rejected.assign(n, 0);
+  if (checkpoints) checkpoints->resize((n + kBlock - 1) / kBlock);
   for (std::size_t k = n; k-- > 0;) {
-    if (k + 1 < n) {
-      const double dt = (R.e[k + 1].t - R.e[k].t).seconds();
-      if (dt > 0.0) predict_backward(x, P, dt, R.p, R.ref(k), L);
-      hold(P, R.p);
-    }
-    if (pred_x) {
-      (*pred_x)[k] = x;
-      pack(P, pred_P + k * kPacked);
-    }
-    update_epoch(ctx, R.e[k], x, P, R.ref(k), res.backward_used[k], res.backward_rejected[k]);
-    hold(P, R.p);
-    res.backward.x.col(static_cast<Eigen::Index>(k)) = x;
-    res.backward.sigma.col(static_cast<Eigen::Index>(k)) = sigma_of(P);
+    if (checkpoints && (k + 1 == n || (k + 1) % kBlock == 0)) (*checkpoints)[k / kBlock] = {x, P, ctx.gate};
+    backward_epoch(R, ctx, k, x, P, L, res.backward_used[k], res.backward_rejected[k], nullptr, nullptr);
+    const auto kk = static_cast<Eigen::Index>(k);
+    res.backward.x.col(kk) = x;
+    write_sigma(P, res.backward.sigma.col(kk).data());
   }
   res.backward_stats.epochs = n;
 }
 
-}  // namespace
+// Recomputes the backward predictions of block b from its checkpoint, exactly as run_backward
+// computed them (same operations from the same state); pred_x[k - b kBlock], pred_P[...].
+void recompute_block(const Runner& R, const BackwardCheckpoint& cp, std::size_t b, StateVector* pred_x,
+                     Cov* pred_P) {
+  const std::size_t n = R.e.size();
+  FilterStats scratch;  // the counts were taken by run_backward
+  UpdateContext ctx{&R.p, &scratch, cp.gate, R.l0};
+  StateVector x = cp.x;
+  Cov P = cp.P;
+  Linearisation L;
+  const std::size_t first = b * kBlock, last = std::min(first + kBlock, n) - 1;
+  uint8_t used = 0, rejected = 0;
+  for (std::size_t k = last + 1; k-- > first;)
+    backward_epoch(R, ctx, k, x, P, L, used, rejected, &pred_x[k - first], &pred_P[k - first]);
+}
 
+}  // namespace
 // ---- public ----------------------------------------------------------------------------------
 
 const char* state_name(int i) {
@@ -569,6 +722,15 @@ const char* state_name(int i) {
                                        "curvature_per_m", "cant_angle_rad", "cant_rate_rad_per_m",
                                        "odometer_scale", "gauge_m", "H_m", "gradient_rad", "gradient_offset_rad"};
   return i >= 0 && i < N ? names[i] : "?";
+}
+
+double InnovationStats::rms() const { return std::sqrt(mean_d2_per_dof()); }
+
+InnovationStats& InnovationStats::operator+=(const InnovationStats& o) {
+  count += o.count;
+  sum_z += o.sum_z;
+  sum_d2_per_dof += o.sum_d2_per_dof;
+  return *this;
 }
 
 std::size_t FilterStats::total_rejected() const {
@@ -669,7 +831,7 @@ SmootherResult forward_filter(std::span<const EpochObservations> e, const Absolu
   StateVector x = opt.initial_forward.size() == 1 ? opt.initial_forward[0] : initial_state_from_data(e, p, false);
   if (p.fix_odometer_scale) x(kOdometerScale) = p.odometer_scale;
   if (p.fix_gradient_offset) x(kGradientOffset) = p.gradient_offset_rad;
-  StateMatrix P = prior(p.initial_sigma, p);
+  Cov P = prior(p.initial_sigma, p);
   Linearisation L;
   for (std::size_t k = 0; k < n; ++k) {
     if (k > 0) {
@@ -680,12 +842,81 @@ SmootherResult forward_filter(std::span<const EpochObservations> e, const Absolu
     update_epoch(ctx, e[k], x, P, R.ref(k), res.forward_used[k], res.forward_rejected[k]);
     hold(P, p);
     res.forward.x.col(static_cast<Eigen::Index>(k)) = x;
-    res.forward.sigma.col(static_cast<Eigen::Index>(k)) = sigma_of(P);
+    write_sigma(P, res.forward.sigma.col(static_cast<Eigen::Index>(k)).data());
   }
   res.forward_stats.epochs = n;
   res.ok = true;
   return res;
 }
+
+namespace {
+
+// Two-filter combination (5.41)-(5.42) of the forward a-posteriori estimate (x, P) with the
+// backward prediction (xb, Pb) at one epoch: with A = P + Pb = L L^T,
+//   x_s = x + P A^-1 (xb - x),  P_s = P - W^T W,  W = L^-1 P,
+// the gauge separately (its A is a scalar). Writes x_s, sigma_s and, when Ps, the covariance.
+// Returns false when A is not positive definite (then nothing is written).
+bool combine(const StateVector& x, const Cov& P, const StateVector& xb, const Cov& Pb, const AbsoluteModelParams& p,
+             double* __restrict xs, double* __restrict ss, StateMatrix* Ps) {
+  alignas(64) double A[NR * NR];
+  for (int i = 0; i < NR * NR; ++i) A[i] = P.m[i] + Pb.m[i];
+  if (p.fix_odometer_scale) A[red(kOdometerScale) * (NR + 1)] = 1.0;  // unmask
+  if (p.fix_gradient_offset) A[red(kGradientOffset) * (NR + 1)] = 1.0;
+  const double Ag = P.gauge + Pb.gauge;
+  alignas(64) double Lc[NR][NR];
+  if (!cholesky12(A, Lc) || !(Ag > 0.0)) return false;
+  const double lg = std::sqrt(Ag);
+  StateVector d = xb - x;
+  d(kAzimuth) = wrap_pi(d(kAzimuth));
+  if (p.fix_odometer_scale) d(kOdometerScale) = 0.0;
+  if (p.fix_gradient_offset) d(kGradientOffset) = 0.0;
+  double y[NR];
+  for (int i = 0; i < NR; ++i) y[i] = d(kFull[i]);
+  forward_subst(Lc, y);
+  backward_subst(Lc, y);  // y = A^-1 d
+  double yg = d(kGauge) / lg;
+  yg = yg / lg;
+  for (int i = 0; i < NR; ++i) {  // P symmetric: row i of P is its column i
+    const double* __restrict pi = P.col(i);
+    double a = x(kFull[i]);
+    for (int j = 0; j < NR; ++j) a += pi[j] * y[j];
+    xs[kFull[i]] = a;
+  }
+  xs[kGauge] = x(kGauge) + P.gauge * yg;
+  // W = L^-1 P row by row (row i of W = column i of the column-by-column solve), sq = diag(W^T W).
+  alignas(64) double W[NR][NR], sq[NR];
+  for (int c = 0; c < NR; ++c) sq[c] = 0.0;
+  for (int i = 0; i < NR; ++i) {
+    alignas(64) double acc[NR];
+    const double* __restrict pi = P.col(i);
+    for (int c = 0; c < NR; ++c) acc[c] = pi[c];
+    for (int k = 0; k < i; ++k) {
+      const double l = Lc[i][k];
+      for (int c = 0; c < NR; ++c) acc[c] -= l * W[k][c];
+    }
+    const double dii = Lc[i][i];
+    for (int c = 0; c < NR; ++c) {
+      W[i][c] = acc[c] / dii;
+      sq[c] += W[i][c] * W[i][c];
+    }
+  }
+  for (int c = 0; c < NR; ++c) ss[kFull[c]] = std::sqrt(std::max(P(c, c) - sq[c], 0.0));
+  const double wg = P.gauge / lg;
+  ss[kGauge] = std::sqrt(std::max(P.gauge - wg * wg, 0.0));
+  if (Ps) {
+    Ps->setZero();
+    for (int a = 0; a < NR; ++a)
+      for (int b = 0; b <= a; ++b) {
+        double dot = 0.0;
+        for (int i = 0; i < NR; ++i) dot += W[i][a] * W[i][b];
+        (*Ps)(kFull[a], kFull[b]) = (*Ps)(kFull[b], kFull[a]) = P(a, b) - dot;
+      }
+    (*Ps)(kGauge, kGauge) = P.gauge - wg * wg;
+  }
+  return true;
+}
+
+}  // namespace
 
 SmootherResult smooth(std::span<const EpochObservations> e, const AbsoluteModelParams& p, const SmootherOptions& opt) {
   SmootherResult res;
@@ -696,30 +927,30 @@ SmootherResult smooth(std::span<const EpochObservations> e, const AbsoluteModelP
   allocate(res.backward, n);
   allocate(res.smoothed, n);
   if (opt.store_covariance) res.smoothed_covariance.resize(n);
-
-  // 1. Backward filter, keeping its predictions for the two-filter combination.
-  // Not value-initialised: every element is written by the backward pass before it is read.
-  std::vector<StateVector> bx(n);
-  std::unique_ptr<double[]> bP(new double[n * kPacked]);
-  run_backward(R, res, &bx, bP.get());
-
-  // 2. Forward filter, combined on the fly with the backward prediction of each epoch.
   const bool rts = opt.kind == SmootherKind::Rts;
+
+  // 1. Backward filter; for the two-filter combination it keeps a checkpoint per block.
+  std::vector<BackwardCheckpoint> checkpoints;
+  run_backward(R, res, rts ? nullptr : &checkpoints);
+
+  // 2. Forward filter, combined on the fly with the backward prediction of each epoch, which is
+  // recomputed one block at a time from the checkpoints.
   std::vector<StateVector> fx_post, fx_pred;
   std::vector<StateMatrix> fP_post, fP_pred;
   std::vector<Sparse> phi;
   if (rts) {
     fx_post.resize(n), fx_pred.resize(n), fP_post.resize(n), fP_pred.resize(n), phi.resize(n);
   }
+  std::unique_ptr<StateVector[]> bx(rts ? nullptr : new StateVector[kBlock]);
+  std::unique_ptr<Cov[]> bP(rts ? nullptr : new Cov[kBlock]);
   res.forward_used.assign(n, 0);
   res.forward_rejected.assign(n, 0);
   UpdateContext ctx{&p, &res.forward_stats, {}, R.l0};
   StateVector x = opt.initial_forward.size() == 1 ? opt.initial_forward[0] : initial_state_from_data(e, p, false);
   if (p.fix_odometer_scale) x(kOdometerScale) = p.odometer_scale;
   if (p.fix_gradient_offset) x(kGradientOffset) = p.gradient_offset_rad;
-  StateMatrix P = prior(p.initial_sigma, p);
+  Cov P = prior(p.initial_sigma, p);
   Linearisation L;
-  StateMatrix Pb, A, Ps = StateMatrix::Zero();
   for (std::size_t k = 0; k < n; ++k) {
     if (k > 0) {
       const double dt = (e[k].t - e[k - 1].t).seconds();
@@ -731,59 +962,24 @@ SmootherResult smooth(std::span<const EpochObservations> e, const AbsoluteModelP
       }
       hold(P, p);
     }
-    if (rts) fx_pred[k] = x, fP_pred[k] = P;
+    if (rts) fx_pred[k] = x, fP_pred[k] = to_full(P);
     update_epoch(ctx, e[k], x, P, R.ref(k), res.forward_used[k], res.forward_rejected[k]);
     hold(P, p);
     const auto kk = static_cast<Eigen::Index>(k);
     res.forward.x.col(kk) = x;
-    res.forward.sigma.col(kk) = sigma_of(P);
+    write_sigma(P, res.forward.sigma.col(kk).data());
     if (rts) {
-      fx_post[k] = x, fP_post[k] = P;
+      fx_post[k] = x, fP_post[k] = to_full(P);
       continue;
     }
-    // Two-filter combination (5.41)-(5.42) with the backward prediction at k.
-    unpack(bP.get() + k * kPacked, Pb);
-    A = P + Pb;
-    unmask(A, p);
-    double Lc[N][N];
-    if (!cholesky13(A, Lc)) {  // cannot happen for PD covariances; keep the forward estimate
+    if (k % kBlock == 0) recompute_block(R, checkpoints[k / kBlock], k / kBlock, bx.get(), bP.get());
+    const std::size_t kb = k % kBlock;
+    StateMatrix* Ps = opt.store_covariance ? &res.smoothed_covariance[k] : nullptr;
+    if (!combine(x, P, bx[kb], bP[kb], p, res.smoothed.x.col(kk).data(), res.smoothed.sigma.col(kk).data(), Ps)) {
+      // cannot happen for PD covariances; keep the forward estimate
       res.smoothed.x.col(kk) = x;
-      res.smoothed.sigma.col(kk) = sigma_of(P);
-      if (opt.store_covariance) res.smoothed_covariance[k] = P;
-      continue;
-    }
-    StateVector d = bx[k] - x;
-    d(kAzimuth) = wrap_pi(d(kAzimuth));
-    if (p.fix_odometer_scale) d(kOdometerScale) = 0.0;
-    if (p.fix_gradient_offset) d(kGradientOffset) = 0.0;
-    double y[N];
-    for (int i = 0; i < N; ++i) y[i] = d(i);
-    forward_subst(Lc, y);
-    backward_subst(Lc, y);  // y = A^-1 d
-    for (int i = 0; i < N; ++i) {
-      double a = x(i);
-      for (int j = 0; j < N; ++j) a += P(i, j) * y[j];
-      res.smoothed.x(i, kk) = a;
-    }
-    // P_s = P_f - W^T W with W = L^-1 P_f (column by column).
-    double W[N][N];  // W[col][row]
-    for (int c = 0; c < N; ++c) {
-      for (int i = 0; i < N; ++i) W[c][i] = P(i, c);
-      forward_subst(Lc, W[c]);
-    }
-    for (int c = 0; c < N; ++c) {
-      double sq = 0.0;
-      for (int i = 0; i < N; ++i) sq += W[c][i] * W[c][i];
-      res.smoothed.sigma(c, kk) = std::sqrt(std::max(P(c, c) - sq, 0.0));
-    }
-    if (opt.store_covariance) {
-      for (int a = 0; a < N; ++a)
-        for (int b = 0; b <= a; ++b) {
-          double dot = 0.0;
-          for (int i = 0; i < N; ++i) dot += W[a][i] * W[b][i];
-          Ps(a, b) = Ps(b, a) = P(a, b) - dot;
-        }
-      res.smoothed_covariance[k] = Ps;
+      write_sigma(P, res.smoothed.sigma.col(kk).data());
+      if (Ps) *Ps = to_full(P);
     }
   }
   res.forward_stats.epochs = n;
@@ -801,7 +997,8 @@ SmootherResult smooth(std::span<const EpochObservations> e, const AbsoluteModelP
       const Eigen::LLT<StateMatrix> llt(Pp);
       // Phi P_k (Phi = I + M), then G^T = Pp^-1 Phi P_k.
       StateMatrix PhiP = fP_post[k];
-      for (int q = 0; q < phi[k].n; ++q) PhiP.row(phi[k].r[q]) += phi[k].v[q] * fP_post[k].row(phi[k].c[q]);
+      for (int q = 0; q < phi[k].n; ++q)
+        PhiP.row(kFull[phi[k].r[q]]) += phi[k].v[q] * fP_post[k].row(kFull[phi[k].c[q]]);
       const StateMatrix G = llt.solve(PhiP).transpose();
       StateVector d = xs - fx_pred[k + 1];
       d(kAzimuth) = wrap_pi(d(kAzimuth));

@@ -208,12 +208,38 @@ struct Estimates {
   StateColumns sigma;  ///< sqrt of the covariance diagonal per epoch
 };
 
+/// Innovation statistics of one observation group over the ACCEPTED observations (used or forced,
+/// not gated out), for the "residual statistics" of a summary. Sums, so that passes add up
+/// (operator+=); the means are computed on demand.
+///   Scalar groups (odometer, cant, gauge, gradient; height without a position): the normalised
+///   innovation z = nu / sqrt(S), S = h P h^T + r the innovation variance at the update.
+///   Position group (E, N and H when present, decorrelated jointly with (5.74)): the squared
+///   Mahalanobis distance d2 = nu^T S^-1 nu of the block divided by its degrees of freedom m
+///   (2 or 3); a scalar group contributes d2 / 1 = z^2 there as well.
+/// With a consistent filter E[z] = 0 and E[d2 / m] = 1: rms() near 1 says the noise model fits,
+/// clearly above 1 that R or Q is too small (or blunders got in), below 1 too large.
+struct InnovationStats {
+  std::size_t count = 0;       ///< accepted observations (position group: accepted blocks)
+  double sum_z = 0.0;          ///< sum of z = nu / sqrt(S); scalar groups only (0 for position)
+  double sum_d2_per_dof = 0.0; ///< sum of d2 / m (= z^2 for a scalar group)
+  /// Mean normalised innovation, dimensionless (a bias shows here); 0 for the position group.
+  [[nodiscard]] double mean_z() const { return count ? sum_z / static_cast<double>(count) : 0.0; }
+  /// Mean d2 / m, dimensionless, expected 1 (the position group's figure).
+  [[nodiscard]] double mean_d2_per_dof() const { return count ? sum_d2_per_dof / static_cast<double>(count) : 0.0; }
+  /// RMS of the normalised innovation, sqrt(mean d2 / m), dimensionless, expected 1.
+  [[nodiscard]] double rms() const;
+  InnovationStats& operator+=(const InnovationStats& o);
+};
+
 /// Counts per observation group (index = bit position of ObservationBits).
 struct FilterStats {
   std::size_t epochs = 0;
   std::size_t used[6] = {};
   std::size_t rejected[6] = {};  ///< gated out
   std::size_t forced[6] = {};    ///< accepted by the reset rule despite the gate
+  /// Innovation statistics per group (same index). A height observed together with the position
+  /// is part of the position block's d2 and does not appear in innovation[bit of kObsHeight].
+  InnovationStats innovation[6] = {};
   [[nodiscard]] std::size_t total_rejected() const;
 };
 

@@ -78,6 +78,13 @@ int main(int argc, char** argv) {
   }
   std::printf("filter+smoother: %zu epochs in %.3f s = %.0f epochs/s on one core (target >= 1000000)%s\n", n, best,
               static_cast<double>(n) / best, ok ? "" : "  [smoother reported an error]");
+  // Peak resident memory of this process so far: the input epochs plus one smoother run (each
+  // repetition's result is freed before the next one starts).
+  rusage self{};
+  getrusage(RUSAGE_SELF, &self);
+  std::printf("filter+smoother: peak RSS of the bench process %.0f MB (input epochs %.0f MB)\n",
+              static_cast<double>(self.ru_maxrss) / 1024.0,
+              static_cast<double>(n * sizeof(estimation::EpochObservations)) / (1024.0 * 1024.0));
 
   if (skip_run) return 0;
   const fs::path work = fs::temp_directory_path() / ("trolley-throughput-" + std::to_string(::getpid()));
