@@ -35,6 +35,14 @@ constexpr int N = kStateCount;
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
+// Hot 12 x 12 kernels get an AVX2 clone next to the portable one (chosen at load time). "avx2"
+// does not imply FMA, so both clones round every product and sum alike: identical results.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define TROLLEY_HOT __attribute__((target_clones("avx2", "default")))
+#else
+#define TROLLEY_HOT
+#endif
+
 // ---- the reduced covariance ----------------------------------------------------------------------
 
 constexpr int NR = N - 1;  // coupled states: all but the gauge (reduced indices 0..11)
@@ -92,6 +100,43 @@ struct SparseGamma {
   }
 };
 
+// The fixed sparsity pattern of Phi - I (5.58)-(5.64) in reduced indices, in the order linearise
+// writes it: row, column.
+constexpr int kMEntries = 13;
+constexpr int kMRow[kMEntries] = {red(kEasting),   red(kEasting),   red(kEasting),   red(kNorthing), red(kNorthing),
+                                  red(kNorthing),  red(kChainage),  red(kAzimuth),   red(kAzimuth),  red(kCantAngle),
+                                  red(kCantAngle), red(kHeight),    red(kHeight)};
+constexpr int kMCol[kMEntries] = {red(kSpeed),     red(kAzimuth),   red(kCurvature), red(kSpeed),    red(kAzimuth),
+                                  red(kCurvature), red(kSpeed),     red(kSpeed),     red(kCurvature), red(kSpeed),
+                                  red(kCantRate),  red(kSpeed),     red(kGradient)};
+// The entries (a, b) of M^2 in Phi^-1 - I = -M + M^2: pairs with col(a) = row(b), a-major.
+struct EntryPairs {
+  int n = 0;
+  int a[16] = {};
+  int b[16] = {};
+};
+constexpr EntryPairs square_pairs() {
+  EntryPairs p;
+  for (int a = 0; a < kMEntries; ++a)
+    for (int b = 0; b < kMEntries; ++b)
+      if (kMCol[a] == kMRow[b]) p.a[p.n] = a, p.b[p.n] = b, ++p.n;
+  return p;
+}
+constexpr EntryPairs kSquare = square_pairs();
+static_assert(kMEntries + kSquare.n <= 32, "Phi^-1 - I must fit a Sparse");
+// congruence() works in place: no entry of M or of Phi^-1 - I reads a row (column) that an earlier
+// entry wrote, nor its own. Then (I + M) P (I + M)^T in place equals the product through copies.
+constexpr bool in_place_ok() {
+  int row[32] = {}, col[32] = {}, n = 0;
+  for (int e = 0; e < kMEntries; ++e) row[n] = kMRow[e], col[n++] = kMCol[e];
+  for (int q = 0; q < kSquare.n; ++q) row[n] = kMRow[kSquare.a[q]], col[n++] = kMCol[kSquare.b[q]];
+  for (int e = 0; e < n; ++e)
+    for (int f = 0; f <= e; ++f)
+      if (row[f] == col[e]) return false;
+  return true;
+}
+static_assert(in_place_ok(), "the pattern of Phi - I no longer allows the in-place congruence");
+
 struct Linearisation {
   StateVector fx;  // f(x)
   Sparse M;        // Phi - I
@@ -110,21 +155,22 @@ void linearise(const StateVector& x, double dt, const AbsoluteModelParams& p, Li
   f(kAzimuth) += kap * v * dt;                                 // (5.49)
   f(kCantAngle) += np * v * dt;                                // (5.51)
   f(kHeight) += v * sa * dt;                                   // (5.55)
-  Sparse& M = L.M;  // (5.58)-(5.64)
+  Sparse& M = L.M;  // (5.58)-(5.64), in the order of kMRow / kMCol
+  const double m[kMEntries] = {st * dt + v * kap * ct * dt2,
+                               v * ct * dt - 0.5 * v * v * kap * st * dt2,
+                               0.5 * v * v * ct * dt2,
+                               ct * dt - v * kap * st * dt2,
+                               -v * st * dt - 0.5 * v * v * kap * ct * dt2,
+                               -0.5 * v * v * st * dt2,
+                               dt,
+                               kap * dt,
+                               v * dt,
+                               np * dt,
+                               v * dt,
+                               sa * dt,
+                               v * ca * dt};
   M.n = 0;
-  M.add(red(kEasting), red(kSpeed), st * dt + v * kap * ct * dt2);
-  M.add(red(kEasting), red(kAzimuth), v * ct * dt - 0.5 * v * v * kap * st * dt2);
-  M.add(red(kEasting), red(kCurvature), 0.5 * v * v * ct * dt2);
-  M.add(red(kNorthing), red(kSpeed), ct * dt - v * kap * st * dt2);
-  M.add(red(kNorthing), red(kAzimuth), -v * st * dt - 0.5 * v * v * kap * ct * dt2);
-  M.add(red(kNorthing), red(kCurvature), -0.5 * v * v * st * dt2);
-  M.add(red(kChainage), red(kSpeed), dt);
-  M.add(red(kAzimuth), red(kSpeed), kap * dt);
-  M.add(red(kAzimuth), red(kCurvature), v * dt);
-  M.add(red(kCantAngle), red(kSpeed), np * dt);
-  M.add(red(kCantAngle), red(kCantRate), v * dt);
-  M.add(red(kHeight), red(kSpeed), sa * dt);
-  M.add(red(kHeight), red(kGradient), v * ca * dt);
+  for (int e = 0; e < kMEntries; ++e) M.add(kMRow[e], kMCol[e], m[e]);
   // Gamma (re-derived (5.78), see header) and Q (5.76) scaled to the reference interval.
   SparseGamma& G = L.G;
   for (int c = 0; c < 7; ++c) G.n[c] = 0;
@@ -159,19 +205,18 @@ void linearise(const StateVector& x, double dt, const AbsoluteModelParams& p, Li
 }
 
 // P := (I + M) P (I + M)^T, exploiting the sparsity of M: rows of A = (I + M) P, then columns of
-// A (I + M)^T. The gauge is untouched (M has no entry in its row or column).
-void congruence(Cov& P, const Sparse& M) {
-  alignas(64) double A[NR * NR];
-  std::memcpy(A, P.m, sizeof A);
+// A (I + M)^T, both in place (see in_place_ok: every row / column read is still the original).
+// M has one of the two fixed patterns (Phi - I or Phi^-1 - I). The gauge is untouched (M has no
+// entry in its row or column).
+TROLLEY_HOT void congruence(Cov& P, const Sparse& M) {
   for (int e = 0; e < M.n; ++e) {
     const int r = M.r[e], c = M.c[e];
     const double v = M.v[e];
-    for (int j = 0; j < NR; ++j) A[j * NR + r] += v * P.m[j * NR + c];
+    for (int j = 0; j < NR; ++j) P.m[j * NR + r] += v * P.m[j * NR + c];
   }
-  std::memcpy(P.m, A, sizeof A);
   for (int e = 0; e < M.n; ++e) {
     double* __restrict dst = P.col(M.r[e]);
-    const double* __restrict src = A + M.c[e] * NR;
+    const double* __restrict src = P.col(M.c[e]);
     const double v = M.v[e];
     for (int i = 0; i < NR; ++i) dst[i] += v * src[i];
   }
@@ -204,13 +249,14 @@ void symmetrise(StateMatrix& P) {
     for (int i = 0; i < j; ++i) P(i, j) = P(j, i) = 0.5 * (P(i, j) + P(j, i));
 }
 
-// (I + M)^-1 - I = -M + M^2 (M is nilpotent with M^3 = 0 for (5.58)).
+// (I + M)^-1 - I = -M + M^2 (M is nilpotent with M^3 = 0 for (5.58)); M as linearise writes it.
 Sparse inverse_of(const Sparse& M) {
   Sparse S;
   for (int e = 0; e < M.n; ++e) S.add(M.r[e], M.c[e], -M.v[e]);
-  for (int a = 0; a < M.n; ++a)
-    for (int b = 0; b < M.n; ++b)
-      if (M.c[a] == M.r[b] && S.n < 32) S.add(M.r[a], M.c[b], M.v[a] * M.v[b]);
+  for (int q = 0; q < kSquare.n; ++q) {
+    const int a = kSquare.a[q], b = kSquare.b[q];
+    S.add(M.r[a], M.c[b], M.v[a] * M.v[b]);
+  }
   return S;
 }
 
@@ -248,7 +294,7 @@ double wrap_pi(double a) {
 // by construction). The whole columns are evaluated (straight vector loops) and the lower
 // triangle is then overwritten by the mirror. O(n^2), no temporaries. The gauge is untouched (its
 // u and K entries are zero).
-void joseph_scalar(StateVector& x, Cov& P, const int* idx, const double* h, int nh, double innov, double r,
+TROLLEY_HOT void joseph_scalar(StateVector& x, Cov& P, const int* idx, const double* h, int nh, double innov, double r,
                    double s) {
   alignas(64) double u[NR], K[NR], w[NR];
   for (int i = 0; i < NR; ++i) {
@@ -856,7 +902,7 @@ namespace {
 //   x_s = x + P A^-1 (xb - x),  P_s = P - W^T W,  W = L^-1 P,
 // the gauge separately (its A is a scalar). Writes x_s, sigma_s and, when Ps, the covariance.
 // Returns false when A is not positive definite (then nothing is written).
-bool combine(const StateVector& x, const Cov& P, const StateVector& xb, const Cov& Pb, const AbsoluteModelParams& p,
+TROLLEY_HOT bool combine(const StateVector& x, const Cov& P, const StateVector& xb, const Cov& Pb, const AbsoluteModelParams& p,
              double* __restrict xs, double* __restrict ss, StateMatrix* Ps) {
   alignas(64) double A[NR * NR];
   for (int i = 0; i < NR * NR; ++i) A[i] = P.m[i] + Pb.m[i];
