@@ -405,5 +405,85 @@ TEST(AbsoluteModel, RejectsDecreasingTimesAndEmptyInput) {
   EXPECT_FALSE(smooth(std::span<const EpochObservations>{}, {}).ok);
 }
 
+// Innovation statistics (FilterStats::innovation): on data whose noise matches the filter's R the
+// normalised innovations have RMS near 1; with the data's noise doubled (R unchanged) it rises.
+TEST(AbsoluteModel, InnovationStatisticsReflectTheNoiseModel) {
+  const SyntheticTrack track(400.0);
+  const SimNoise nz;
+  auto run = [&](double factor) {
+    SimNoise data = nz;
+    for (double* s : {&data.gps_h_m, &data.gps_v_m, &data.odometer_m, &data.beta_rad, &data.gauge_m, &data.alpha_rad})
+      *s *= factor;
+    std::vector<TruthEpoch> truth;
+    auto e = test::simulate(track, test::uniform_times(320.0, 0.2), 5, data, truth);
+    for (auto& o : e)  // the filter keeps the nominal GPS covariance
+      if (o.mask & kObsPosition) o.var_E_m2 = o.var_N_m2 = nz.gps_h_m * nz.gps_h_m, o.var_H_m2 = nz.gps_v_m * nz.gps_v_m;
+    const SmootherResult r = smooth(e, test::params_for(nz));
+    EXPECT_TRUE(r.ok);
+    return r;
+  };
+  const SmootherResult ok = run(1.0), noisy = run(2.0);
+  for (const FilterStats* s : {&ok.forward_stats, &ok.backward_stats}) {
+    for (int g : {0, 2, 3, 4, 5}) {
+      const InnovationStats& in = s->innovation[g];
+      EXPECT_EQ(in.count, s->used[g]) << g;  // every accepted observation, none forced here
+      EXPECT_GT(in.count, 300u) << g;
+      // A bias would show in the mean: sampling sd 1 / sqrt(n) <= 0.025 for n >= 1600, 0.1 is
+      // 4 sd (the position block has no mean z: 0).
+      EXPECT_LT(std::fabs(in.mean_z()), 0.1) << g;
+    }
+    EXPECT_EQ(s->innovation[1].count, 0u);  // the height rides in the position block here
+    EXPECT_DOUBLE_EQ(s->innovation[0].sum_z, 0.0);
+    // Near 1 where R dominates S (position, cant, gradient). Sampling sd of the RMS ~ 1 / sqrt(2 n
+    // dof): <= 0.02. Below 1 by the share of S that comes from the process noise (Table 6-3),
+    // which this smooth truth does not exercise: measured 0.92, 0.98, 0.86. Bounds 0.8 .. 1.1.
+    for (int g : {0, 3, 5}) {
+      EXPECT_GT(s->innovation[g].rms(), 0.8) << g;
+      EXPECT_LT(s->innovation[g].rms(), 1.1) << g;
+    }
+    // Odometer and gauge: S is dominated by the process noise of chainage and gauge (the smooth
+    // truth moves far less than Q allows), so their RMS is well below 1 (measured 0.16, 0.57) --
+    // still it may not exceed 1 with correct noise.
+    EXPECT_LT(s->innovation[2].rms(), 1.0);
+    EXPECT_LT(s->innovation[4].rms(), 1.0);
+  }
+  // Doubled noise: the RMS would double where R dominates S; gating cuts the tails, measured
+  // ratios 1.6 .. 1.95. At least 1.4 x for every group, forward and backward.
+  for (int g : {0, 2, 3, 4, 5}) {
+    EXPECT_GT(noisy.forward_stats.innovation[g].rms(), 1.4 * ok.forward_stats.innovation[g].rms()) << g;
+    EXPECT_GT(noisy.backward_stats.innovation[g].rms(), 1.4 * ok.backward_stats.innovation[g].rms()) << g;
+  }
+  EXPECT_GT(noisy.forward_stats.innovation[3].rms(), 1.3);  // cant: clearly above 1
+  // Sums add up over passes.
+  InnovationStats both = ok.forward_stats.innovation[3];
+  both += noisy.forward_stats.innovation[3];
+  EXPECT_EQ(both.count, ok.forward_stats.innovation[3].count + noisy.forward_stats.innovation[3].count);
+  EXPECT_NEAR(both.mean_d2_per_dof(),
+              (ok.forward_stats.innovation[3].sum_d2_per_dof + noisy.forward_stats.innovation[3].sum_d2_per_dof) /
+                  static_cast<double>(both.count),
+              1e-12);
+}
+
+// A height without a position is its own scalar group with a normalised innovation.
+TEST(AbsoluteModel, HeightAloneHasItsOwnInnovationStatistics) {
+  const SyntheticTrack track(200.0);
+  const SimNoise nz;
+  std::vector<TruthEpoch> truth;
+  auto e = test::simulate(track, test::uniform_times(100.0, 0.2), 5, nz, truth);
+  std::size_t heights = 0;
+  for (auto& o : e)
+    if ((o.mask & kObsPosition) && (heights++ % 2 == 1)) o.mask &= static_cast<uint8_t>(~kObsPosition);  // H only
+  const SmootherResult r = smooth(e, test::params_for(nz));
+  ASSERT_TRUE(r.ok);
+  const InnovationStats& h = r.forward_stats.innovation[1];
+  EXPECT_GT(h.count, 40u);
+  EXPECT_EQ(h.count + r.forward_stats.innovation[0].count, r.forward_stats.used[1]);
+  EXPECT_NE(h.sum_z, 0.0);
+  // For a scalar group d2 = z^2, so rms >= |mean z|; and the RMS is a plausible figure.
+  EXPECT_GE(h.rms(), std::fabs(h.mean_z()));
+  EXPECT_GT(h.rms(), 0.3);
+  EXPECT_LT(h.rms(), 2.0);
+}
+
 }  // namespace
 }  // namespace trolley::estimation
