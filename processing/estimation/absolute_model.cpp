@@ -124,15 +124,25 @@ constexpr EntryPairs square_pairs() {
 }
 constexpr EntryPairs kSquare = square_pairs();
 static_assert(kMEntries + kSquare.n <= 32, "Phi^-1 - I must fit a Sparse");
+// The pattern of Phi^-1 - I: the 13 entries of M, then the kSquare entries of M^2 (inverse_of).
+struct Pattern {
+  int n = 0;
+  int row[32] = {};
+  int col[32] = {};
+};
+constexpr Pattern inverse_pattern() {
+  Pattern p;
+  for (int e = 0; e < kMEntries; ++e) p.row[p.n] = kMRow[e], p.col[p.n++] = kMCol[e];
+  for (int q = 0; q < kSquare.n; ++q) p.row[p.n] = kMRow[kSquare.a[q]], p.col[p.n++] = kMCol[kSquare.b[q]];
+  return p;
+}
+constexpr Pattern kPattern = inverse_pattern();  // its first kMEntries are the pattern of M
 // congruence() works in place: no entry of M or of Phi^-1 - I reads a row (column) that an earlier
 // entry wrote, nor its own. Then (I + M) P (I + M)^T in place equals the product through copies.
 constexpr bool in_place_ok() {
-  int row[32] = {}, col[32] = {}, n = 0;
-  for (int e = 0; e < kMEntries; ++e) row[n] = kMRow[e], col[n++] = kMCol[e];
-  for (int q = 0; q < kSquare.n; ++q) row[n] = kMRow[kSquare.a[q]], col[n++] = kMCol[kSquare.b[q]];
-  for (int e = 0; e < n; ++e)
+  for (int e = 0; e < kPattern.n; ++e)
     for (int f = 0; f <= e; ++f)
-      if (row[f] == col[e]) return false;
+      if (kPattern.row[f] == kPattern.col[e]) return false;
   return true;
 }
 static_assert(in_place_ok(), "the pattern of Phi - I no longer allows the in-place congruence");
@@ -206,20 +216,29 @@ void linearise(const StateVector& x, double dt, const AbsoluteModelParams& p, Li
 
 // P := (I + M) P (I + M)^T, exploiting the sparsity of M: rows of A = (I + M) P, then columns of
 // A (I + M)^T, both in place (see in_place_ok: every row / column read is still the original).
-// M has one of the two fixed patterns (Phi - I or Phi^-1 - I). The gauge is untouched (M has no
-// entry in its row or column).
-TROLLEY_HOT void congruence(Cov& P, const Sparse& M) {
-  for (int e = 0; e < M.n; ++e) {
-    const int r = M.r[e], c = M.c[e];
-    const double v = M.v[e];
-    for (int j = 0; j < NR; ++j) P.m[j * NR + r] += v * P.m[j * NR + c];
+// M has the fixed pattern kPattern (its first n entries: n = 13 for Phi - I, all for Phi^-1 - I),
+// which lets the compiler keep the column's entries in registers. Every element accumulates its
+// terms in the order of the entries, as the product through copies does. The gauge is untouched
+// (M has no entry in its row or column).
+template <int n>
+TROLLEY_HOT void congruence_fixed(Cov& P, const double* __restrict v) {
+  for (int j = 0; j < NR; ++j) {  // rows: element (r, j) of every column j
+    double* __restrict col = P.col(j);
+#pragma GCC unroll 32
+    for (int e = 0; e < n; ++e) col[kPattern.row[e]] += v[e] * col[kPattern.col[e]];
   }
-  for (int e = 0; e < M.n; ++e) {
-    double* __restrict dst = P.col(M.r[e]);
-    const double* __restrict src = P.col(M.c[e]);
-    const double v = M.v[e];
-    for (int i = 0; i < NR; ++i) dst[i] += v * src[i];
+#pragma GCC unroll 32
+  for (int e = 0; e < n; ++e) {  // columns
+    double* __restrict dst = P.col(kPattern.row[e]);
+    const double* __restrict src = P.col(kPattern.col[e]);
+    const double ve = v[e];
+#pragma GCC ivdep
+    for (int i = 0; i < NR; ++i) dst[i] += ve * src[i];
   }
+}
+void congruence(Cov& P, const Sparse& M) {
+  if (M.n == kMEntries) congruence_fixed<kMEntries>(P, M.v);
+  else congruence_fixed<kPattern.n>(P, M.v);
 }
 
 void add_process_noise(Cov& P, const SparseGamma& G) {
