@@ -314,27 +314,29 @@ double wrap_pi(double a) {
 // triangle is then overwritten by the mirror. O(n^2), no temporaries. The gauge is untouched (its
 // u and K entries are zero).
 TROLLEY_HOT void joseph_scalar(StateVector& x, Cov& P, const int* idx, const double* h, int nh, double innov, double r,
-                   double s) {
+                               double s) {
+  // Every step is a whole-vector loop (no scalar store feeding a vector load).
   alignas(64) double u[NR], K[NR], w[NR];
-  for (int i = 0; i < NR; ++i) {
-    double acc = 0.0;
-    for (int j = 0; j < nh; ++j) acc += h[j] * P.m[idx[j] * NR + i];
-    u[i] = acc;
+  for (int i = 0; i < NR; ++i) u[i] = 0.0;
+  for (int j = 0; j < nh; ++j) {  // u = P h from the columns idx (P is symmetric)
+    const double* __restrict pc = P.col(idx[j]);
+    const double hj = h[j];
+    for (int i = 0; i < NR; ++i) u[i] += hj * pc[i];
   }
   double hu = 0.0;
   for (int j = 0; j < nh; ++j) hu += h[j] * u[idx[j]];
-  for (int i = 0; i < NR; ++i) {
-    K[i] = u[i] / s;
-    x(kFull[i]) += K[i] * innov;
-  }
+  for (int i = 0; i < NR; ++i) K[i] = u[i] / s;
+  double* __restrict xd = x.data();
+  for (int i = 0; i < NR; ++i) xd[kFull[i]] += K[i] * innov;
   for (int i = 0; i < NR; ++i) w[i] = u[i] - K[i] * hu;
   for (int j = 0; j < NR; ++j) {
     double* __restrict c = P.col(j);
     const double uj = u[j], kj = K[j];
     for (int i = 0; i < NR; ++i) c[i] = c[i] - K[i] * uj - w[i] * kj + r * K[i] * kj;
   }
+  double* __restrict m = P.m;
   for (int j = 0; j < NR; ++j)
-    for (int i = 0; i < j; ++i) P.m[i * NR + j] = P.m[j * NR + i];
+    for (int i = 0; i < j; ++i) m[i * NR + j] = m[j * NR + i];
 }
 
 // The same for the gauge observation (5.69), h = 1 on the gauge alone: only the scalar changes.
