@@ -57,8 +57,13 @@
 // Holding parameters (5.4.3): `fix_odometer_scale` / `fix_gradient_offset` keep mu / alpha0 at the
 // given values with zero variance (rows and columns of P stay zero; their sigma reads 0).
 //
-// Performance: fixed-size 13 x 13 matrices, the sparsity of Phi and Gamma exploited, no allocation
-// per epoch (outputs are allocated once up front).
+// Performance: the gauge is carried as a scalar beside a dense 12 x 12 covariance of the other
+// states (it is structurally uncoupled, see absolute_model.cpp), the fixed sparsity of Phi and
+// Gamma is exploited, no allocation per epoch (outputs are allocated once up front). The
+// two-filter smoother does not store the backward predictions: it keeps a checkpoint of the
+// backward filter every 256 epochs and recomputes one block of predictions at a time (identical
+// numbers; costs a second backward pass, saves 91 + 13 doubles per epoch). Results are the same
+// bit for bit as with the plain 13 x 13 evaluation.
 #include <Eigen/Core>
 
 #include <cstdint>
