@@ -19,6 +19,7 @@
 #include <Eigen/Dense>
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -87,14 +88,22 @@ struct Sparse {
 
 // Gamma (5.78) columns, sparse: per column the rows (reduced) and values, and the column's
 // variance. Column 4 (zeta) acts on the gauge alone: its value is kept in gauge_v.
+// The fixed pattern: rows (reduced) of each column in the order linearise adds them.
+constexpr int kGammaN[7] = {6, 4, 2, 1, 0, 2, 1};
+constexpr int kGammaRow[7][6] = {{red(kEasting), red(kNorthing), red(kChainage), red(kSpeed), red(kAzimuth), red(kHeight)},
+                                 {red(kEasting), red(kNorthing), red(kAzimuth), red(kCurvature)},
+                                 {red(kCantAngle), red(kCantRate)},
+                                 {red(kOdometerScale)},
+                                 {},
+                                 {red(kHeight), red(kGradient)},
+                                 {red(kGradientOffset)}};
 struct SparseGamma {
   int n[7] = {};
-  int r[7][6];
   double v[7][6];
   double q[7] = {};
   double gauge_v = 0.0;
-  void add(int col, int row, double val) {
-    r[col][n[col]] = row;
+  void add(int col, [[maybe_unused]] int row, double val) {
+    assert(row == kGammaRow[col][n[col]]);
     v[col][n[col]] = val;
     ++n[col];
   }
@@ -241,26 +250,31 @@ void congruence(Cov& P, const Sparse& M) {
   else congruence_fixed<kPattern.n>(P, M.v);
 }
 
+// Gamma Q Gamma^T, one column of Gamma at a time (Q is diagonal (5.76)), on the fixed pattern.
+template <int c>
+[[gnu::always_inline]] inline void add_gamma_column(Cov& P, const SparseGamma& G) {
+  constexpr int n = kGammaN[c];
+  const double q = G.q[c];
+  if (q == 0.0) return;
+#pragma GCC unroll 6
+  for (int a = 0; a < n; ++a)
+#pragma GCC unroll 6
+    for (int b = 0; b < n; ++b) P.m[kGammaRow[c][a] + NR * kGammaRow[c][b]] += q * G.v[c][a] * G.v[c][b];
+}
 void add_process_noise(Cov& P, const SparseGamma& G) {
-  // Gamma Q Gamma^T, one column of Gamma at a time (Q is diagonal (5.76)).
-  for (int c = 0; c < 7; ++c) {
-    const double q = G.q[c];
-    if (c == 4) {  // zeta: the gauge alone
-      if (q != 0.0) P.gauge += q * G.gauge_v * G.gauge_v;
-      continue;
-    }
-    const int n = G.n[c];
-    if (q == 0.0 || n == 0) continue;
-    int rr[6];
-    double vv[6];
-    for (int a = 0; a < n; ++a) rr[a] = G.r[c][a], vv[a] = G.v[c][a];
-    for (int a = 0; a < n; ++a)
-      for (int b = 0; b < n; ++b) P.m[rr[a] + NR * rr[b]] += q * vv[a] * vv[b];
-  }
+  add_gamma_column<0>(P, G);
+  add_gamma_column<1>(P, G);
+  add_gamma_column<2>(P, G);
+  add_gamma_column<3>(P, G);
+  if (G.q[4] != 0.0) P.gauge += G.q[4] * G.gauge_v * G.gauge_v;  // zeta: the gauge alone
+  add_gamma_column<5>(P, G);
+  add_gamma_column<6>(P, G);
 }
 
 void symmetrise(Cov& P) {  // (5.30)-(5.31), in place
+#pragma GCC unroll 12
   for (int j = 0; j < NR; ++j)
+#pragma GCC unroll 12
     for (int i = 0; i < j; ++i) P(i, j) = P(j, i) = 0.5 * (P(i, j) + P(j, i));
 }
 void symmetrise(StateMatrix& P) {
