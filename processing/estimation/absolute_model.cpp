@@ -318,24 +318,38 @@ double wrap_pi(double a) {
 
 // ---- measurement updates ---------------------------------------------------------------------
 
+// Within the measurement update of one epoch only the upper triangle of the 12 x 12 block is kept
+// current (Joseph updates write it, everything in between reads it through `upper`); the lower
+// triangle is restored by mirror_upper at the end of the epoch's update, before anything reads
+// whole rows or columns again.
+inline double upper(const Cov& P, int i, int j) { return i <= j ? P(i, j) : P(j, i); }
+inline void mirror_upper(Cov& P) {
+  double* __restrict m = P.m;
+#pragma GCC unroll 12
+  for (int j = 0; j < NR; ++j)
+#pragma GCC unroll 12
+    for (int i = 0; i < j; ++i) m[i * NR + j] = m[j * NR + i];
+}
+
 // Joseph form (5.29) for one scalar observation with sparse row h on the coupled states (reduced
 // indices idx):
 //   P+ = (I - K h^T) P (I - K h^T)^T + K r K^T.
 // With u = P h, A = (I - K h^T) P = P - K u^T and w = A h = u - K (h^T u), the product is
 //   P+_ij = P_ij - K_i u_j - w_i K_j + r K_i K_j,
-// taken from the upper triangle and mirrored, so the result is exactly symmetric ((5.31) holds
-// by construction). The whole columns are evaluated (straight vector loops) and the lower
-// triangle is then overwritten by the mirror. O(n^2), no temporaries. The gauge is untouched (its
-// u and K entries are zero).
+// on the upper triangle (mirrored by mirror_upper), so the result is exactly symmetric ((5.31)
+// holds by construction). Reads only the upper triangle of P; the whole columns are evaluated
+// (straight vector loops), their lower parts are meaningless until the mirror. O(n^2), no
+// temporaries. The gauge is untouched (its u and K entries are zero).
 TROLLEY_HOT void joseph_scalar(StateVector& x, Cov& P, const int* idx, const double* h, int nh, double innov, double r,
                                double s) {
-  // Every step is a whole-vector loop (no scalar store feeding a vector load).
   alignas(64) double u[NR], K[NR], w[NR];
   for (int i = 0; i < NR; ++i) u[i] = 0.0;
-  for (int j = 0; j < nh; ++j) {  // u = P h from the columns idx (P is symmetric)
-    const double* __restrict pc = P.col(idx[j]);
+  for (int j = 0; j < nh; ++j) {  // u = P h: column idx down to the diagonal, then row idx
+    const int c = idx[j];
+    const double* __restrict pc = P.col(c);
     const double hj = h[j];
-    for (int i = 0; i < NR; ++i) u[i] += hj * pc[i];
+    for (int i = 0; i <= c; ++i) u[i] += hj * pc[i];
+    for (int i = c + 1; i < NR; ++i) u[i] += hj * P.m[i * NR + c];
   }
   double hu = 0.0;
   for (int j = 0; j < nh; ++j) hu += h[j] * u[idx[j]];
@@ -348,9 +362,6 @@ TROLLEY_HOT void joseph_scalar(StateVector& x, Cov& P, const int* idx, const dou
     const double uj = u[j], kj = K[j];
     for (int i = 0; i < NR; ++i) c[i] = c[i] - K[i] * uj - w[i] * kj + r * K[i] * kj;
   }
-  double* __restrict m = P.m;
-  for (int j = 0; j < NR; ++j)
-    for (int i = 0; i < j; ++i) m[i * NR + j] = m[j * NR + i];
 }
 
 // The same for the gauge observation (5.69), h = 1 on the gauge alone: only the scalar changes.
@@ -427,7 +438,7 @@ void scalar_group(UpdateContext& c, StateVector& x, Cov& P, uint8_t bit, const i
     hph = P.gauge;
   } else {
     for (int a = 0; a < nh; ++a)
-      for (int b = 0; b < nh; ++b) hph += h[a] * P(idx[a], idx[b]) * h[b];
+      for (int b = 0; b < nh; ++b) hph += h[a] * upper(P, idx[a], idx[b]) * h[b];
   }
   const double s = hph + r;
   const double d2 = innov * innov / s;
@@ -480,7 +491,7 @@ void update_epoch(UpdateContext& c, const EpochObservations& o, StateVector& x, 
       for (int a = 0; a < m; ++a) nu(a) = z[a] - x(idx[a]);
       Eigen::Matrix3d S = Eigen::Matrix3d::Identity();
       for (int a = 0; a < m; ++a)
-        for (int b = 0; b < m; ++b) S(a, b) = P(ridx[a], ridx[b]) + Rm(a, b);
+        for (int b = 0; b < m; ++b) S(a, b) = upper(P, ridx[a], ridx[b]) + Rm(a, b);
       const Eigen::LLT<Eigen::Matrix3d> llt_s(S);
       const double d2 = llt_s.info() == Eigen::Success ? nu.dot(llt_s.solve(nu)) : kInf;
       const uint8_t bit = has_pos ? kObsPosition : kObsHeight;
@@ -507,7 +518,7 @@ void update_epoch(UpdateContext& c, const EpochObservations& o, StateVector& x, 
           }
           double hph = 0.0;
           for (int i = 0; i <= a; ++i)
-            for (int j = 0; j <= a; ++j) hph += h[i] * P(ridx[i], ridx[j]) * h[j];
+            for (int j = 0; j <= a; ++j) hph += h[i] * upper(P, ridx[i], ridx[j]) * h[j];
           joseph_scalar(x, P, ridx, h, a + 1, innov, 1.0, hph + 1.0);
         }
       }
@@ -540,6 +551,7 @@ void update_epoch(UpdateContext& c, const EpochObservations& o, StateVector& x, 
     scalar_group(c, x, P, kObsGradient, idx, h, 2, o.alpha_rad - (x(kGradient) - x(kGradientOffset)), sg, used,
                  rejected);
   }
+  mirror_upper(P);  // the Joseph updates kept the upper triangle only
 }
 
 // ---- propagation -----------------------------------------------------------------------------
