@@ -36,6 +36,22 @@ WrongFixResult detect_wrong_fixes(std::span<const GpsResidual> r, const WrongFix
   }
   const std::size_t m = idx.size();
   if (m < static_cast<std::size_t>(std::max(3 * p.min_epochs, 1))) return out;
+  if (p.detrend_half_window_s > 0) {
+    // Running median per component over +-detrend_half_window_s (two pointers over time).
+    std::vector<double> d[3], win;
+    std::size_t lo = 0, hi = 0;
+    for (int c = 0; c < 3; ++c) d[c].resize(m);
+    for (std::size_t i = 0; i < m; ++i) {
+      const double t = r[idx[i]].t_s;
+      while (hi < m && r[idx[hi]].t_s <= t + p.detrend_half_window_s) ++hi;
+      while (lo < i && r[idx[lo]].t_s < t - p.detrend_half_window_s) ++lo;
+      for (int c = 0; c < 3; ++c) {
+        win.assign(z[c].begin() + static_cast<std::ptrdiff_t>(lo), z[c].begin() + static_cast<std::ptrdiff_t>(hi));
+        d[c][i] = z[c][i] - median_of(std::move(win));
+      }
+    }
+    for (int c = 0; c < 3; ++c) z[c] = std::move(d[c]);
+  }
   // Centred window means (two pointers over time).
   std::vector<double> mean[3];
   for (auto& v : mean) v.assign(m, NAN);

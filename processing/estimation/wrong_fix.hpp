@@ -42,6 +42,11 @@ struct WrongFixParams {
   /// blur the ends of a stretch and start to see the receiver's 60 s correlated error.
   double half_window_s = 5.0;
   int min_epochs = 5;   ///< windows with fewer valid epochs are not tested
+  /// Half length, s, of a running median subtracted from each residual component first: slow
+  /// residual drifts (a wheel-curvature bias bending the plan over a hundred metres, the
+  /// receiver's 60 s correlated error) are not wrong fixes; a wrong fix of up to this long stays
+  /// a minority in the median's window and keeps its full size. 0 = no detrending.
+  double detrend_half_window_s = 60.0;
   /// chi-square (3 dof) threshold on the robustly scaled window mean; 25 is p ~ 1.6e-5 for
   /// independent windows (overlapping windows of a 3 h run give some thousand independent tests:
   /// about 0.05 false stretches per run).
