@@ -18,6 +18,7 @@
 #include <string>
 
 #include "processing/products/table.hpp"
+#include "tests/integration/process/harness.hpp"
 
 namespace fs = std::filesystem;
 
@@ -28,26 +29,11 @@ constexpr double kSimSeparation_m = 47.5;
 // under the sanitizers too (where each iteration costs a minute).
 constexpr const char* kFast = "[filter]\niterations = 1\n";
 
-std::string build_dir() {
-  const char* b = std::getenv("TROLLEY_BUILD_DIR");
-  return b ? b : "build";
-}
-std::string sim() { return build_dir() + "/tools/trolley-sim/trolley-sim"; }
-std::string proc() { return build_dir() + "/processing/trolley-process/trolley-process"; }
-
-struct Result {
-  int code;
-  std::string out;
-};
-Result sh(const std::string& cmd) {
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  std::string out;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
-  const int st = pclose(p);
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
-}
+using trolley::test::build_dir;
+using trolley::test::proc;
+using trolley::test::Result;
+using trolley::test::sh;
+using trolley::test::sim;
 
 fs::path dir() {
   static const fs::path d = [] {

@@ -16,31 +16,17 @@
 #include <string>
 
 #include "processing/products/table.hpp"
+#include "tests/integration/process/harness.hpp"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-std::string build_dir() {
-  const char* b = std::getenv("TROLLEY_BUILD_DIR");
-  return b ? b : "build";
-}
-std::string sim() { return build_dir() + "/tools/trolley-sim/trolley-sim"; }
-std::string proc() { return build_dir() + "/processing/trolley-process/trolley-process"; }
-
-struct Result {
-  int code;
-  std::string out;
-};
-Result sh(const std::string& cmd) {
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  std::string out;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
-  const int st = pclose(p);
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
-}
+using trolley::test::build_dir;
+using trolley::test::proc;
+using trolley::test::Result;
+using trolley::test::sh;
+using trolley::test::sim;
 
 fs::path tmp(const std::string& name) {
   auto p = fs::temp_directory_path() / ("trolley-process-e2e-" + std::to_string(::getpid())) / name;
