@@ -864,7 +864,10 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
     wrong_fix_total += wrong_fix_epochs;
     const auto& fs = res.forward_stats;
     total_stats.epochs += fs.epochs;
-    for (int b = 0; b < estimation::kObservationGroups; ++b) total_stats.used[b] += fs.used[b], total_stats.rejected[b] += fs.rejected[b], total_stats.forced[b] += fs.forced[b];
+    for (int b = 0; b < estimation::kObservationGroups; ++b) {
+      total_stats.used[b] += fs.used[b], total_stats.rejected[b] += fs.rejected[b], total_stats.forced[b] += fs.forced[b];
+      total_stats.innovation[b] += fs.innovation[b];
+    }
     size_t bridged = 0;
     for (Eigen::Index c = 0; c < res.position_gap_s.size(); ++c) bridged += res.position_gap_s[c] > 2.0;
     pass_summary.push_back({{"pass", pass_no}, {"direction", dir > 0 ? "along" : "against"}, {"synchronisation", sync_methods.back()},
@@ -879,11 +882,17 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
   out.track = products::resample(out.epochs, "chainage_m", cfg.resample_step_m, "pass", {"bridged"});
   const char* group_names[estimation::kObservationGroups] = {"position", "height", "odometer", "cant",
                                                               "gauge", "gradient", "curvature"};
-  nlohmann::json rejected, used;
+  nlohmann::json rejected, used, innovations = nlohmann::json::object();
   for (int b = 0; b < estimation::kObservationGroups; ++b) {
     rejected[group_names[b]] = total_stats.rejected[b];
     used[group_names[b]] = total_stats.used[b];
+    const auto& in = total_stats.innovation[b];
+    if (in.count == 0) continue;
+    // Forward filter, accepted observations: normalised innovation nu / sqrt(S) (position block:
+    // d2 per degree of freedom); rms near 1 = the noise model fits (absolute_model.hpp).
+    innovations[group_names[b]] = {{"count", in.count}, {"mean_z", in.mean_z()}, {"rms", in.rms()}};
   }
+  out.summary["innovations_forward"] = innovations;
   out.summary["software_version"] = kVersion;
   out.summary["epochs"] = out.epochs.rows();
   out.summary["track_rows"] = out.track.rows();
