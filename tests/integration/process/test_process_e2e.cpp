@@ -85,6 +85,20 @@ TEST(ProcessE2E, WritesAllProductsWithTheDocumentedColumns) {
   EXPECT_EQ(s["passes"].size(), 1u);
   EXPECT_EQ(s["timing"]["method"], "pps-offline-two-sided");
   EXPECT_GT(s["gps_epochs_used"].get<int>(), 150);
+  // short-gps has one wrong RTK fix of 20 s (config/scenarios/short-gps.toml); whatever is
+  // flagged is a minority of the fixes and listed with its stretches.
+  EXPECT_TRUE(s["gps_wrong_fix"]["enabled"].get<bool>());
+  EXPECT_LT(s["gps_wrong_fix"]["epochs"].get<int>(), 40);
+  EXPECT_EQ(s["geoid"]["source"], "receiver");
+  EXPECT_EQ(s["passes"][0]["synchronisation"], "local cubic polynomials (5.3.4)");  // a polled ADC
+  // Residuals of RTK fixed solutions against the smoothed track: a few mm across, ~1-2 cm in
+  // height (the receiver's 8 / 20 mm); a broken chain gives decimetres or more.
+  EXPECT_LT(s["residuals_smoothed"]["gps_fixed_across_mm"]["rms"].get<double>(), 15.0);
+  EXPECT_LT(s["residuals_smoothed"]["gps_fixed_height_mm"]["rms"].get<double>(), 40.0);
+  // The position group's normalised innovation: the Table 6-2 weights fit this receiver.
+  const double rms = s["innovations_forward"]["position"]["rms"].get<double>();
+  EXPECT_GT(rms, 0.3);
+  EXPECT_LT(rms, 3.0);
 }
 
 TEST(ProcessE2E, GaugeAndHeightAreNearTruth) {
