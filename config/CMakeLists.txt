@@ -4,13 +4,14 @@ install(FILES ${_examples} DESTINATION ${CMAKE_INSTALL_DATADIR}/trolley/config)
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/scenarios DESTINATION ${CMAKE_INSTALL_DATADIR}/trolley/config)
 # The daemon's configuration where the unit looks for it (<sysconfdir>/trolley/trolleyd.toml),
 # from the annotated example -- only when there is none yet: a reinstall never overwrites the
-# operator's file. The directory is taken at install time (cmake --install --prefix, DESTDIR).
+# operator's file. The folder is the configured CMAKE_INSTALL_FULL_SYSCONFDIR, the one the unit
+# names (systemd/CMakeLists.txt); only when the prefix is changed at install time (cmake
+# --install --prefix P) it is P/etc -- the unit then still names the configured folders.
 install(CODE "
-  set(_prefix \"\${CMAKE_INSTALL_PREFIX}\")
-  if(_prefix STREQUAL \"/usr\")
-    set(_etc \"/etc\")
+  if(\"\${CMAKE_INSTALL_PREFIX}\" STREQUAL \"${CMAKE_INSTALL_PREFIX}\")
+    set(_etc \"${CMAKE_INSTALL_FULL_SYSCONFDIR}\")
   else()
-    set(_etc \"\${_prefix}/${CMAKE_INSTALL_SYSCONFDIR}\")
+    set(_etc \"\${CMAKE_INSTALL_PREFIX}/etc\")
   endif()
   set(_dst \"\$ENV{DESTDIR}\${_etc}/trolley/trolleyd.toml\")
   if(NOT EXISTS \"\${_dst}\")

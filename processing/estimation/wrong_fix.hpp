@@ -19,7 +19,7 @@
 //
 // The pipeline runs it after each smoothing, excludes the suspects, smooths again (the solution is
 // then no longer pulled towards the offset, so the residuals inside the stretch grow to the full
-// offset and its ends are found), and repeats until the set of suspects no longer changes.
+// offset and its ends are found), at most twice, then smooths at full weight without them.
 #include <cstddef>
 #include <cstdint>
 #include <span>

@@ -237,10 +237,13 @@ struct GeoidGrid::Impl {
 };
 
 GeoidGrid::GeoidGrid(const std::string& pgm_path) : impl_(std::make_unique<Impl>()) {
-  const std::filesystem::path p(pgm_path);
+  // Absolute: GeographicLib reads an empty folder as "its default geoid folder".
+  const std::filesystem::path p = std::filesystem::absolute(pgm_path);
   if (p.extension() != ".pgm") throw std::runtime_error(pgm_path + ": not a GeographicLib geoid grid (.pgm)");
   try {
-    impl_->g = std::make_unique<GeographicLib::Geoid>(p.stem().string(), p.parent_path().string(), true, true);
+    // Not threadsafe mode: that reads the whole grid into memory (470 MB for egm2008-1); the
+    // default reads the cells it needs from the file and caches them.
+    impl_->g = std::make_unique<GeographicLib::Geoid>(p.stem().string(), p.parent_path().string(), true, false);
   } catch (const std::exception& e) {
     throw std::runtime_error(pgm_path + ": " + e.what());
   }

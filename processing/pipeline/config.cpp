@@ -117,6 +117,12 @@ ConfigResult parse_config(std::string_view text, std::string_view source_name) {
         return out.error = std::string(source_name) + ":0: gps.geoid.grid_file: required for source = \"grid\"", out;
     }
   }
+  if (c.odometer_curvature_observation && (!c.odometer_curvature || !(c.curvature_half_window_m > 0))) {
+    out.error = std::string(source_name) +
+                ":0: models.odometer_curvature_observation: needs odometer_curvature = true and curvature_half_window_m > 0 "
+                "(set it false to run without the wheels' curvature)";
+    return out;
+  }
   if (c.prefilter_order >= 2 * c.prefilter_half_width + 1) {
     out.error = std::string(source_name) + ":0: prefilter.order: must be below 2 * half_width + 1";
     return out;

@@ -81,6 +81,8 @@ VectorXd running_median(const VectorXd& u, const VectorXd& x, double half_window
   for (Eigen::Index i = 0; i < n; ++i)
     if (std::isfinite(u[i]) && std::isfinite(x[i])) lo = std::min(lo, u[i]), hi = std::max(hi, u[i]);
   if (!(hi >= lo)) return y;
+  // One bin per unit: a diverged abscissa (a chainage of 1e9 m) gives no median, not bad_alloc.
+  if (!(hi - lo < 1e7)) return y;
   const auto nb = static_cast<size_t>(std::floor(hi - lo)) + 1;
   std::vector<double> sum(nb, 0.0), cnt(nb, 0.0);
   for (Eigen::Index i = 0; i < n; ++i)
@@ -554,7 +556,9 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
         const auto att = models::attitude_from_inclinations(alpha_g[k], roll_g[k]);
         const double az_body = wrap_pi(tau_gps[k] + (dir < 0 ? kPi : 0.0));
         Eigen::Vector3d c(g.sensor.x(), g.sensor.y(), sensor_H[k]);
-        if (std::isfinite(att.roll_rad) && std::isfinite(att.pitch_rad) && std::isfinite(az_body) && std::isfinite(cy_g[k])) {
+        // No height (control-point geoid without a chainage here): the whole fix is unusable.
+        if (std::isfinite(att.roll_rad) && std::isfinite(att.pitch_rad) && std::isfinite(az_body) && std::isfinite(cy_g[k]) &&
+            std::isfinite(c.z())) {
           c = models::reduce_to_centre_line(c, models::R_body_to_grid(att.roll_rad, att.pitch_rad, az_body),
                                             Eigen::Vector3d(0, cy_g[k], 0), antenna);
         } else {
@@ -652,6 +656,7 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
         res = estimation::smooth(obs, cfg.filter, opt);  // the final one, at full weight
         if (!res.ok) return error = "pass " + std::to_string(pass_no) + ": " + res.error, false;
       }
+      if (iter + 1 == n_iter) break;  // what follows only prepares a next iteration
       // Next iteration: curvature at ADC epochs, azimuth at GPS epochs, relinearise.
       reference.resize(slots.size());
       for (size_t s = 0; s < slots.size(); ++s) {
@@ -708,7 +713,8 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
       const auto x = [&](int st) { return res.smoothed.x(st, c); };
       const uint8_t used = res.forward_used[s];
       // mm figures of RTK fixed solutions only (a float fix's decimetres would swamp them).
-      const bool fixed = slots[s].is_gps && gps[gsel[static_cast<size_t>(slots[s].k)]].quality == 4;
+      const bool fixed = slots[s].is_gps && models::solution_from_gga_quality(gps[gsel[static_cast<size_t>(slots[s].k)]].quality) ==
+                                                 models::GpsSolution::Fixed;
       if (used & estimation::kObsPosition) {
         const double dE = o.E_m - x(estimation::kEasting), dN = o.N_m - x(estimation::kNorthing);
         const double tau = x(estimation::kAzimuth);
@@ -716,6 +722,7 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
           resid.add("gps_fixed_along_mm", 1e3 * (dE * std::sin(tau) + dN * std::cos(tau)));
           resid.add("gps_fixed_across_mm", 1e3 * (dE * std::cos(tau) - dN * std::sin(tau)));
         }
+        // E and N both: count = 2 per fix.
         resid.add("gps_horizontal_normalised", dE / std::sqrt(o.var_E_m2));
         resid.add("gps_horizontal_normalised", dN / std::sqrt(o.var_N_m2));
       }
@@ -890,7 +897,8 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
     if (in.count == 0) continue;
     // Forward filter, accepted observations: normalised innovation nu / sqrt(S) (position block:
     // d2 per degree of freedom); rms near 1 = the noise model fits (absolute_model.hpp).
-    innovations[group_names[b]] = {{"count", in.count}, {"mean_z", in.mean_z()}, {"rms", in.rms()}};
+    innovations[group_names[b]] = {{"count", in.count}, {"rms", in.rms()}};
+    if (b != 0) innovations[group_names[b]]["mean_z"] = in.mean_z();  // the position block has d2 only
   }
   out.summary["innovations_forward"] = innovations;
   out.summary["software_version"] = kVersion;

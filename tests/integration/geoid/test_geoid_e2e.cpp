@@ -163,6 +163,11 @@ TEST(GeoidE2E, ConfigurationErrorsNameTheKeyAndTheFileLine) {
   r = process_with("e4", "[gps.geoid]\nsource = \"egm\"\n");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.out.find("gps.geoid.source"), std::string::npos) << r.out;
+  // A key that would do nothing is an error, not silently ignored.
+  r = process_with("e5", "[models]\nodometer_curvature = false\n");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.out.find("models.odometer_curvature_observation: needs odometer_curvature = true"), std::string::npos)
+      << r.out;
 }
 
 }  // namespace
