@@ -21,6 +21,33 @@ fs::path temp_dir(const std::string& name) {
   fs::create_directories(p);
   return p;
 }
+// The DOM of `html_path` after headless Chromium ran its scripts for up to budget_ms of virtual
+// time (one profile folder per page).
+std::string rendered_dom(const fs::path& profile, const fs::path& html_path, int budget_ms) {
+  const std::string cmd =
+      "/usr/bin/chromium --headless --no-sandbox --disable-gpu --disable-quic --no-first-run "
+      "--disable-background-networking --disable-component-update --disable-sync "
+      "--user-data-dir=" + profile.string() + " --virtual-time-budget=" + std::to_string(budget_ms) +
+      " --dump-dom file://" + html_path.string() + " 2>/dev/null";
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return {};
+  std::string dom;
+  char buf[65536];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) dom.append(buf, n);
+  pclose(p);
+  return dom;
+}
+// Its <body ...> tag (the report writes its status there), or the first 500 characters.
+std::string body_tag(const std::string& dom) {
+  std::smatch m;
+  return std::regex_search(dom, m, std::regex("<body[^>]*>")) ? m.str() : dom.substr(0, 500);
+}
+double body_number(const std::string& body, const std::string& attr) {
+  std::smatch m;
+  if (!std::regex_search(body, m, std::regex(attr + "=\"([-0-9.e+]+)\""))) return std::nan("");
+  return std::stod(m[1].str());
+}
 }  // namespace
 
 TEST(Table, CsvRoundTripKeepsValuesAndWritesNanAsEmpty) {
@@ -106,22 +133,9 @@ TEST(Report, RendersInHeadlessChromiumWithoutScriptErrors) {
   ReportInput in{"test </script> run", &t, {{"epochs", 400}, {"software", "test"}}};
   ASSERT_TRUE(write_report((dir / "report.html").string(), in, assets, err)) << err;
 
-  const std::string cmd =
-      "/usr/bin/chromium --headless --no-sandbox --disable-gpu --disable-quic --no-first-run "
-      "--disable-background-networking --disable-component-update --disable-sync "
-      "--user-data-dir=" + (dir / "profile").string() +
-      " --virtual-time-budget=5000 --dump-dom file://" + (dir / "report.html").string() +
-      " 2>/dev/null";
-  FILE* p = popen(cmd.c_str(), "r");
-  ASSERT_NE(p, nullptr);
-  std::string dom;
-  char buf[65536];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) dom.append(buf, n);
-  pclose(p);
-  std::smatch m;
-  ASSERT_TRUE(std::regex_search(dom, m, std::regex("<body[^>]*>"))) << dom.substr(0, 500);
-  const std::string body = m.str();
+  const std::string dom = rendered_dom(dir / "profile", dir / "report.html", 5000);
+  const std::string body = body_tag(dom);
+  ASSERT_EQ(body.rfind("<body", 0), 0u) << body;
   EXPECT_NE(body.find("data-status=\"ok\""), std::string::npos) << body;
   EXPECT_NE(body.find("data-charts=\"6\""), std::string::npos) << body;
   // Every chart drew values: 400 plan points + 5 charts x 400 values (no NaN in the input).
@@ -138,47 +152,13 @@ TEST(Report, RendersInHeadlessChromiumWithoutScriptErrors) {
   hollow.add("cant_mm", {std::nan(""), std::nan("")});
   ReportInput hi{"hollow", &hollow, {}};
   ASSERT_TRUE(write_report((dir / "hollow.html").string(), hi, assets, err)) << err;
-  {
-    const std::string c2 = "/usr/bin/chromium --headless --no-sandbox --disable-gpu --disable-quic --no-first-run "
-                           "--disable-background-networking --disable-component-update --disable-sync "
-                           "--user-data-dir=" + (dir / "profile2").string() +
-                           " --virtual-time-budget=5000 --dump-dom file://" + (dir / "hollow.html").string() + " 2>/dev/null";
-    FILE* q = popen(c2.c_str(), "r");
-    ASSERT_NE(q, nullptr);
-    std::string d2;
-    while ((n = fread(buf, 1, sizeof buf, q)) > 0) d2.append(buf, n);
-    pclose(q);
-    EXPECT_NE(d2.find("data-charts=\"0\""), std::string::npos) << d2.substr(0, 300);
-  }
+  const std::string d2 = rendered_dom(dir / "profile2", dir / "hollow.html", 5000);
+  EXPECT_NE(d2.find("data-charts=\"0\""), std::string::npos) << d2.substr(0, 300);
   // Missing assets are a clear error, not a page without charts.
   EXPECT_FALSE(write_report((dir / "x.html").string(), in, (dir / "nowhere").string(), err));
   EXPECT_NE(err.find("uPlot assets not found"), std::string::npos);
 }
 
-namespace {
-// The <body ...> tag of `html_path` after headless Chromium ran its scripts.
-std::string rendered_body(const fs::path& dir, const fs::path& html_path) {
-  const std::string cmd =
-      "/usr/bin/chromium --headless --no-sandbox --disable-gpu --disable-quic --no-first-run "
-      "--disable-background-networking --disable-component-update --disable-sync "
-      "--user-data-dir=" + (dir / "profile-long").string() +
-      " --virtual-time-budget=10000 --dump-dom file://" + html_path.string() + " 2>/dev/null";
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return {};
-  std::string dom;
-  char buf[65536];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) dom.append(buf, n);
-  pclose(p);
-  std::smatch m;
-  return std::regex_search(dom, m, std::regex("<body[^>]*>")) ? m.str() : dom.substr(0, 500);
-}
-double body_number(const std::string& body, const std::string& attr) {
-  std::smatch m;
-  if (!std::regex_search(body, m, std::regex(attr + "=\"([-0-9.e+]+)\""))) return std::nan("");
-  return std::stod(m[1].str());
-}
-}  // namespace
 
 TEST(Report, LongPassIsDrawnAsEnvelopeAndZoomShowsEveryRow) {
   const std::string assets = report_assets_dir();
@@ -239,7 +219,7 @@ setTimeout(function () {
     std::ofstream f(dir / "probe.html");
     f << html;
   }
-  const std::string body = rendered_body(dir, dir / "probe.html");
+  const std::string body = body_tag(rendered_dom(dir / "profile-long", dir / "probe.html", 10000));
   EXPECT_NE(body.find("data-status=\"ok\""), std::string::npos) << body;
   // Values available: plan 40 000 + H, cant, gauge 40 000 each (no NaN in the input).
   EXPECT_EQ(body_number(body, "data-points"), 4.0 * rows) << body;
