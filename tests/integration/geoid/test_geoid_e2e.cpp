@@ -105,9 +105,10 @@ TEST(GeoidE2E, ControlPointsShiftHeightsByTheUndulationAlongChainage) {
     mean_shift += b->col("H_m")[k] - a->col("H_m")[k];
   }
   mean_shift /= static_cast<double>(a->rows());
-  // The ramp enters the filter as a gradient change of 0.67 mrad; the smoother passes a linear
-  // ramp through almost unchanged: 2 mm covers its start-up at the pass ends.
-  EXPECT_LT(worst, 0.002) << "mean shift " << mean_shift;
+  // The ramp enters the filter as a gradient change of 0.67 mrad, which the smoother passes
+  // almost unchanged: measured 0.07 mm worst (at the pass ends); 0.2 mm leaves room for other
+  // seeds, a fraction of the 20 mm GPS height sigma.
+  EXPECT_LT(worst, 2e-4) << "mean shift " << mean_shift;
   EXPECT_LT(mean_shift, -0.01);  // really shifted (by -0.03 to -0.17 m along the run)
   const auto s = summary(dir() / "cp");
   EXPECT_EQ(s["geoid"]["source"], "control_points");
@@ -142,7 +143,9 @@ TEST(GeoidE2E, GridFileGivesEllipsoidalMinusUndulation) {
   double worst = 0;
   for (size_t k = 0; k < a->rows(); ++k)
     worst = std::max(worst, std::fabs((b->col("H_m")[k] - a->col("H_m")[k]) - (kSimSeparation_m - 47.60)));
-  EXPECT_LT(worst, 1e-4);  // a constant shift passes the linear smoother exactly (rounding)
+  // A constant shift passes the smoother exactly up to rounding of ~500 m heights (measured
+  // 9e-13 m).
+  EXPECT_LT(worst, 1e-9);
   EXPECT_EQ(summary(dir() / "grid")["geoid"]["source"], "grid");
 }
 
