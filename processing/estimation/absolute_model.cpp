@@ -1,15 +1,15 @@
-// trolley::estimation — the 13-state absolute model (thesis 5.4.3): EKF forward and backward
-// filters, two-filter and RTS smoothers. See absolute_model.hpp for the equations and deviations.
+// trolley::estimation — the absolute model (thesis 5.4.3, 13 states + the wheel curvature bias):
+// EKF forward and backward filters, two-filter and RTS smoothers. See absolute_model.hpp for the equations and deviations.
 //
 // Implementation notes (performance, issue 7):
 // - The gauge s (state 9) is structurally uncoupled: Phi (5.58) has no entry in its row or column,
 //   Gamma's zeta column touches only it, its observation (5.69) only it. Its covariance row and
 //   column therefore stay exactly zero off the diagonal, and the filters carry it as a scalar next
-//   to a dense 12 x 12 covariance of the other states (Cov). Every operation on the 12 x 12 block
-//   is the one on the 13 x 13 matrix with the zero terms left out, in the same order, so the
+//   to a dense 13 x 13 covariance of the other states (Cov). Every operation on the 13 x 13 block
+//   is the one on the 14 x 14 matrix with the zero terms left out, in the same order, so the
 //   numbers are the same bit for bit (up to the sign of zeros).
 // - The two-filter smoother needs the backward prediction at every epoch. Instead of storing it
-//   (91 doubles per epoch: 390 MB for 3 h at 50 Hz), the backward pass keeps a checkpoint (state,
+//   (105 doubles per epoch: 450 MB for 3 h at 50 Hz), the backward pass keeps a checkpoint (state,
 //   covariance, gate counters) every kBlock epochs and the forward pass recomputes one block of
 //   backward predictions at a time from it. The backward filter is deterministic, so the
 //   recomputed predictions are the stored ones exactly.
@@ -36,7 +36,7 @@ constexpr int N = kStateCount;
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// Hot 12 x 12 kernels get an AVX2 clone next to the portable one (chosen at load time). "avx2"
+// Hot 13 x 13 kernels get an AVX2 clone next to the portable one (chosen at load time). "avx2"
 // does not imply FMA, so both clones round every product and sum alike: identical results.
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 #define TROLLEY_HOT __attribute__((target_clones("avx2", "default")))
@@ -46,13 +46,13 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // ---- the reduced covariance ----------------------------------------------------------------------
 
-constexpr int NR = N - 1;  // coupled states: all but the gauge (reduced indices 0..11)
+constexpr int NR = N - 1;  // coupled states: all but the gauge (reduced indices 0..12)
 // Reduced index of each full state (-1: the gauge) and back.
-constexpr int kRed[N] = {0, 1, 2, 3, 4, 5, 6, 7, 8, -1, 9, 10, 11};
-constexpr int kFull[NR] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 10, 11, 12};
+constexpr int kRed[N] = {0, 1, 2, 3, 4, 5, 6, 7, 8, -1, 9, 10, 11, 12};
+constexpr int kFull[NR] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 10, 11, 12, 13};
 constexpr int red(State s) { return kRed[s]; }
 
-// Covariance of the 13 states: dense 12 x 12 block (column-major) of the coupled states and the
+// Covariance of the 14 states: dense 13 x 13 block (column-major) of the coupled states and the
 // gauge variance; the gauge's covariances with the others are zero by construction.
 struct Cov {
   alignas(64) double m[NR * NR];
@@ -87,20 +87,23 @@ struct Sparse {
 };
 
 // Gamma (5.78) columns, sparse: per column the rows (reduced) and values, and the column's
-// variance. Column 4 (zeta) acts on the gauge alone: its value is kept in gauge_v.
+// variance. Column 4 (zeta) acts on the gauge alone: its value is kept in gauge_v. Column 7 is
+// the wheel curvature bias's random walk (not in (5.78)).
 // The fixed pattern: rows (reduced) of each column in the order linearise adds them.
-constexpr int kGammaN[7] = {6, 4, 2, 1, 0, 2, 1};
-constexpr int kGammaRow[7][6] = {{red(kEasting), red(kNorthing), red(kChainage), red(kSpeed), red(kAzimuth), red(kHeight)},
+constexpr int kGammaColumns = 8;
+constexpr int kGammaN[kGammaColumns] = {6, 4, 2, 1, 0, 2, 1, 1};
+constexpr int kGammaRow[kGammaColumns][6] = {{red(kEasting), red(kNorthing), red(kChainage), red(kSpeed), red(kAzimuth), red(kHeight)},
                                  {red(kEasting), red(kNorthing), red(kAzimuth), red(kCurvature)},
                                  {red(kCantAngle), red(kCantRate)},
                                  {red(kOdometerScale)},
                                  {},
                                  {red(kHeight), red(kGradient)},
-                                 {red(kGradientOffset)}};
+                                 {red(kGradientOffset)},
+                                 {red(kCurvatureBias)}};
 struct SparseGamma {
-  int n[7] = {};
-  double v[7][6];
-  double q[7] = {};
+  int n[kGammaColumns] = {};
+  double v[kGammaColumns][6];
+  double q[kGammaColumns] = {};
   double gauge_v = 0.0;
   void add(int col, [[maybe_unused]] int row, double val) {
     assert(row == kGammaRow[col][n[col]]);
@@ -192,7 +195,7 @@ void linearise(const StateVector& x, double dt, const AbsoluteModelParams& p, Li
   for (int e = 0; e < kMEntries; ++e) M.add(kMRow[e], kMCol[e], m[e]);
   // Gamma (re-derived (5.78), see header) and Q (5.76) scaled to the reference interval.
   SparseGamma& G = L.G;
-  for (int c = 0; c < 7; ++c) G.n[c] = 0;
+  for (int c = 0; c < kGammaColumns; ++c) G.n[c] = 0;
   const double adt = std::fabs(dt);
   const double scale = p.reference_interval_s > 0.0 && adt > 0.0 ? p.reference_interval_s / adt : 1.0;
   const ProcessNoise& q = p.process;
@@ -221,6 +224,8 @@ void linearise(const StateVector& x, double dt, const AbsoluteModelParams& p, Li
   G.q[5] = q.vertical_curvature_per_m * q.vertical_curvature_per_m * scale;
   G.add(6, red(kGradientOffset), vdt);
   G.q[6] = p.fix_gradient_offset ? 0.0 : q.gradient_offset_rate_rad_m * q.gradient_offset_rate_rad_m * scale;
+  G.add(7, red(kCurvatureBias), 1.0);  // a walk per sqrt(m) of path: variance sigma^2 |v dt|
+  G.q[7] = q.curvature_bias_per_m_sqrt_m * q.curvature_bias_per_m_sqrt_m * std::fabs(vdt);
 }
 
 // P := (I + M) P (I + M)^T, exploiting the sparsity of M: rows of A = (I + M) P, then columns of
@@ -269,12 +274,13 @@ void add_process_noise(Cov& P, const SparseGamma& G) {
   if (G.q[4] != 0.0) P.gauge += G.q[4] * G.gauge_v * G.gauge_v;  // zeta: the gauge alone
   add_gamma_column<5>(P, G);
   add_gamma_column<6>(P, G);
+  add_gamma_column<7>(P, G);
 }
 
 void symmetrise(Cov& P) {  // (5.30)-(5.31), in place
-#pragma GCC unroll 12
+#pragma GCC unroll 13
   for (int j = 0; j < NR; ++j)
-#pragma GCC unroll 12
+#pragma GCC unroll 13
     for (int i = 0; i < j; ++i) P(i, j) = P(j, i) = 0.5 * (P(i, j) + P(j, i));
 }
 void symmetrise(StateMatrix& P) {
@@ -318,16 +324,16 @@ double wrap_pi(double a) {
 
 // ---- measurement updates ---------------------------------------------------------------------
 
-// Within the measurement update of one epoch only the upper triangle of the 12 x 12 block is kept
+// Within the measurement update of one epoch only the upper triangle of the 13 x 13 block is kept
 // current (Joseph updates write it, everything in between reads it through `upper`); the lower
 // triangle is restored by mirror_upper at the end of the epoch's update, before anything reads
 // whole rows or columns again.
 inline double upper(const Cov& P, int i, int j) { return i <= j ? P(i, j) : P(j, i); }
 inline void mirror_upper(Cov& P) {
   double* __restrict m = P.m;
-#pragma GCC unroll 12
+#pragma GCC unroll 13
   for (int j = 0; j < NR; ++j)
-#pragma GCC unroll 12
+#pragma GCC unroll 13
     for (int i = 0; i < j; ++i) m[i * NR + j] = m[j * NR + i];
 }
 
@@ -544,11 +550,12 @@ void update_epoch(UpdateContext& c, const EpochObservations& o, StateVector& x, 
     const double sg = o.sigma_gauge_m > 0 ? o.sigma_gauge_m : p.noise.gauge_m;
     scalar_group(c, x, P, kObsGauge, nullptr, nullptr, 0, o.gauge_m - x(kGauge), sg, used, rejected, true);
   }
-  if (o.mask & kObsCurvature) {  // wheel curvature (see kObsCurvature)
-    const int idx[1] = {red(kCurvature)};
-    const double h[1] = {1.0};
+  if (o.mask & kObsCurvature) {  // wheel curvature kappa + b_kappa (see kObsCurvature)
+    const int idx[2] = {red(kCurvature), red(kCurvatureBias)};
+    const double h[2] = {1.0, 1.0};
     const double sg = o.sigma_kappa_per_m > 0 ? o.sigma_kappa_per_m : p.noise.curvature_per_m;
-    scalar_group(c, x, P, kObsCurvature, idx, h, 1, o.kappa_per_m - x(kCurvature), sg, used, rejected);
+    scalar_group(c, x, P, kObsCurvature, idx, h, 2, o.kappa_per_m - (x(kCurvature) + x(kCurvatureBias)), sg, used,
+                 rejected);
   }
   if (o.mask & kObsGradient) {  // (5.71)
     const int idx[2] = {red(kGradient), red(kGradientOffset)};
@@ -603,9 +610,9 @@ void predict_backward(StateVector& x, Cov& P, double dt, const AbsoluteModelPara
   symmetrise(P);
 }
 
-// Cholesky A = L L^T of a symmetric positive definite 12 x 12 matrix (lower triangle of L in a
+// Cholesky A = L L^T of a symmetric positive definite NR x NR matrix (lower triangle of L in a
 // plain array, row-major) -- small loops beat the generic blocked paths at this size.
-bool cholesky12(const double* A, double L[NR][NR]) {
+bool cholesky_reduced(const double* A, double L[NR][NR]) {
   for (int j = 0; j < NR; ++j) {
     double d = A[j * NR + j];
     for (int k = 0; k < j; ++k) d -= L[j][k] * L[j][k];
@@ -819,7 +826,8 @@ void recompute_block(const Runner& R, const BackwardCheckpoint& cp, std::size_t 
 const char* state_name(int i) {
   static const char* const names[N] = {"E_m",     "N_m",          "chainage_m", "speed_m_s", "azimuth_rad",
                                        "curvature_per_m", "cant_angle_rad", "cant_rate_rad_per_m",
-                                       "odometer_scale", "gauge_m", "H_m", "gradient_rad", "gradient_offset_rad"};
+                                       "odometer_scale", "gauge_m", "H_m", "gradient_rad", "gradient_offset_rad",
+                                       "curvature_bias_per_m"};
   return i >= 0 && i < N ? names[i] : "?";
 }
 
@@ -840,7 +848,7 @@ std::size_t FilterStats::total_rejected() const {
 
 StateSigma default_initial_sigma() {
   StateSigma s;
-  s << 1.0, 1.0, 0.01, 0.5, 0.1, 0.01, 0.01, 0.001, 1e-3, 0.01, 1.0, 0.01, 0.005;
+  s << 1.0, 1.0, 0.01, 0.5, 0.1, 0.01, 0.01, 0.001, 1e-3, 0.01, 1.0, 0.01, 0.005, 1e-3;
   return s;
 }
 
@@ -963,7 +971,7 @@ TROLLEY_HOT bool combine(const StateVector& x, const Cov& P, const StateVector& 
   if (p.fix_gradient_offset) A[red(kGradientOffset) * (NR + 1)] = 1.0;
   const double Ag = P.gauge + Pb.gauge;
   alignas(64) double Lc[NR][NR];
-  if (!cholesky12(A, Lc) || !(Ag > 0.0)) return false;
+  if (!cholesky_reduced(A, Lc) || !(Ag > 0.0)) return false;
   const double lg = std::sqrt(Ag);
   StateVector d = xb - x;
   d(kAzimuth) = wrap_pi(d(kAzimuth));

@@ -1,6 +1,7 @@
 #pragma once
-// The absolute model: a 13-state extended Kalman filter of the trolley's motion on the track, with
-// forward filter, backward filter and smoothers; thesis 5.4.1-5.4.3, equations (5.23)-(5.78).
+// The absolute model: the thesis's 13-state extended Kalman filter of the trolley's motion on the
+// track plus one state of our own (the wheels' curvature bias), with forward filter, backward filter
+// and smoothers; thesis 5.4.1-5.4.3, equations (5.23)-(5.78).
 //
 // State (5.43), units SI, frames as in processing/models/reduction.hpp:
 //   0 E (Y)   easting of the track centre line, m        7 n'  change of beta per chainage, rad/m
@@ -10,6 +11,7 @@
 //   4 tau     azimuth of motion (north, clockwise), rad 11 alpha gradient, rad (uphill positive)
 //   5 kappa   curvature, 1/m (positive = right turn)    12 alpha0 gradient sensor zero offset, rad
 //   6 beta    transversal inclination, rad (positive right-down; cant = base * sin beta)
+//  13 b_kappa bias of the wheel curvature observation, 1/m (not in the thesis, see below)
 // State transition (5.44)-(5.57) (a circle with uniform speed in plan, a straight inclined line in
 // elevation), its Jacobian (5.58)-(5.64), observations (5.65)-(5.71):
 //   E, N, H of the centre line (GPS after (5.19)); l_odo = l_0 + mu (l - l_0); beta; s;
@@ -23,6 +25,13 @@
 //   o:       beta += 1/2 v^2 dt^2, n' += v dt
 //   nu:      mu += v dt;  zeta: s += v dt;  eta: alpha0 += v dt
 //   kappa_v: H += 1/2 v^2 cos(alpha) dt^2, alpha += v dt
+//   b_kappa: a random walk in path length, variance sigma^2 |v dt| per epoch (not scaled, below)
+// The wheel curvature (kObsCurvature) observes kappa + b_kappa: the two measuring wheels give the
+// plan's shape without GPS noise, but their radii change with dirt (a relative change eps of one
+// wheel reads as eps / gauge of curvature), so their bias wanders with the path. As a state, GPS
+// fixes the bias over the long run and the wheels the shape over tens of metres; a wrong fix that
+// bends the plan by 35 mm over 20 m would need the bias to jump by 5e-4 /m, 15 sigma of its walk.
+// The state is unobserved (its variance only grows) when no curvature observation comes.
 // Q is per epoch as in the thesis, scaled by reference_interval_s / dt when reference_interval_s >
 // 0 (default 1 s, the thesis's 1 Hz GPS rate): the tuning of Table 6-3 then gives the same
 // variance growth per second at any epoch rate (0 = exactly the thesis's per-epoch Q).
@@ -57,13 +66,13 @@
 // Holding parameters (5.4.3): `fix_odometer_scale` / `fix_gradient_offset` keep mu / alpha0 at the
 // given values with zero variance (rows and columns of P stay zero; their sigma reads 0).
 //
-// Performance: the gauge is carried as a scalar beside a dense 12 x 12 covariance of the other
+// Performance: the gauge is carried as a scalar beside a dense 13 x 13 covariance of the other
 // states (it is structurally uncoupled, see absolute_model.cpp), the fixed sparsity of Phi and
 // Gamma is exploited, no allocation per epoch (outputs are allocated once up front). The
 // two-filter smoother does not store the backward predictions: it keeps a checkpoint of the
 // backward filter every 256 epochs and recomputes one block of predictions at a time (identical
-// numbers; costs a second backward pass, saves 91 + 13 doubles per epoch). Results are the same
-// bit for bit as with the plain 13 x 13 evaluation.
+// numbers; costs a second backward pass, saves 105 + 14 doubles per epoch). Results are the same
+// bit for bit as with the plain 14 x 14 evaluation.
 #include <Eigen/Core>
 
 #include <cstdint>
@@ -75,7 +84,7 @@
 
 namespace trolley::estimation {
 
-inline constexpr int kStateCount = 13;
+inline constexpr int kStateCount = 14;
 using StateVector = Eigen::Matrix<double, kStateCount, 1>;
 using StateMatrix = Eigen::Matrix<double, kStateCount, kStateCount>;
 /// One column per epoch, one row per state: row(kGauge) is the gauge column over time.
@@ -96,6 +105,7 @@ enum State : int {
   kHeight = 10,         ///< H, m
   kGradient = 11,       ///< alpha, rad
   kGradientOffset = 12, ///< alpha0, rad
+  kCurvatureBias = 13,  ///< b_kappa, 1/m: wheel curvature minus track curvature (kObsCurvature)
 };
 
 /// Short column names of the states, in order (for products and diagnostics).
@@ -109,8 +119,8 @@ enum ObservationBits : uint8_t {
   kObsCant = 1 << 3,       ///< beta from the cross inclinometer (5.68)
   kObsGauge = 1 << 4,      ///< track gauge (5.69)
   kObsGradient = 1 << 5,   ///< alpha reading of the long inclinometer (5.71)
-  /// kappa from the two measuring wheels (d(l_left - l_right)/dl / gauge, bias removed): not in
-  /// the thesis's model; the plan shape without GPS noise, which a wrong RTK fix contradicts.
+  /// kappa + b_kappa from the two measuring wheels (d(l_left - l_right)/dl / gauge): not in the
+  /// thesis's model; the plan shape without GPS noise, which a wrong RTK fix contradicts.
   kObsCurvature = 1 << 6,
 };
 inline constexpr int kObservationGroups = 7;
@@ -127,7 +137,7 @@ struct EpochObservations {
   double beta_rad = 0;
   double gauge_m = 0;
   double alpha_rad = 0;
-  double kappa_per_m = 0;  ///< curvature in the direction of motion (kObsCurvature)
+  double kappa_per_m = 0;  ///< wheel curvature in the direction of motion, bias included (kObsCurvature)
   double sigma_odometer_m = 0, sigma_beta_rad = 0, sigma_gauge_m = 0, sigma_alpha_rad = 0, sigma_kappa_per_m = 0;
 };
 
@@ -157,7 +167,17 @@ struct ProcessNoise {
   double odometer_scale_rate_per_m = 0.001;  ///< nu
   double gauge_rate_m_per_m = 0.001;         ///< zeta
   double vertical_curvature_per_m = 0.001;   ///< kappa_v
-  double gradient_offset_rate_rad_m = 1e-4;  ///< eta
+  /// eta. Table 6-3 has 1e-4; here 1e-5: with 1e-4 the zero offset may walk 1e-3 rad in a minute
+  /// at walking speed, and the smoother then lets the height follow the receiver's correlated
+  /// vertical error (60 s, 8 mm) instead of the long inclinometer's shape. A heated sensor box
+  /// drifts by about 5e-6 rad per deg C while warming up and little after; 1e-5 still follows
+  /// that (tools/bench/accuracy, 8 seeds: height 7.2 mm RMS against 8.5 mm with 1e-4).
+  double gradient_offset_rate_rad_m = 1e-5;
+  /// Random walk of the wheel curvature bias b_kappa, 1/m per sqrt(m) of path (not per reference
+  /// interval: dirt builds up with the distance rolled, not with time). Two wheels whose radii
+  /// each walk by 1e-5 per sqrt(m) (tools/trolley-sim's default dirt_noise) on a 1.435 m gauge
+  /// give sqrt(2) 1e-5 / 1.435 = 1e-5 /m per sqrt(m).
+  double curvature_bias_per_m_sqrt_m = 1e-5;
 };
 
 /// Innovation gating. Thresholds are chi-square quantiles at p = 0.999 for 1, 2, 3 degrees of
@@ -175,7 +195,8 @@ using StateSigma = StateVector;
 
 /// Default a-priori sigma of the forward filter's first state (set from the first observations):
 /// E,N,H 1 m, l 0.01 m, v 0.5 m/s, tau 0.1 rad, kappa 0.01 1/m, beta 0.01 rad, n' 0.001 rad/m,
-/// mu 1e-3, s 0.01 m, alpha 0.01 rad, alpha0 0.005 rad.
+/// mu 1e-3, s 0.01 m, alpha 0.01 rad, alpha0 0.005 rad, b_kappa 1e-3 1/m (wheel radii calibrated
+/// to 1e-3 relative read as up to 1e-3 / 1.435 /m of curvature).
 [[nodiscard]] StateSigma default_initial_sigma();
 /// Default diffuse prior of the backward filter when it is linearised about a reference (then it
 /// is a linear filter): 1000 x the initial sigma. The prior's information leaks into the smoother

@@ -7,6 +7,12 @@
 namespace trolley::estimation {
 namespace {
 
+// Components of the test: across-track (grid residual on the right normal of the azimuth) and
+// height, each normalised by its sigma. Not along-track: there the odometer's scale walk lets the
+// smoothed chainage drift by centimetres wherever fixes are left out (inside a stretch that is
+// being tested), which makes steps of its own.
+constexpr int kComponents = 2;
+
 double median_of(std::vector<double> v) {
   if (v.empty()) return 0.0;
   const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
@@ -21,105 +27,109 @@ WrongFixResult detect_wrong_fixes(std::span<const GpsResidual> r, const WrongFix
   const std::size_t n = r.size();
   out.suspect.assign(n, 0);
   if (!p.enabled || n == 0) return out;
-  // Normalised residuals of the valid epochs.
+  // Normalised residuals of the valid epochs, with prefix sums per component.
   std::vector<std::size_t> idx;
-  std::vector<double> z[3];
+  std::vector<double> t, z[kComponents];
   for (std::size_t k = 0; k < n; ++k) {
     const auto& e = r[k];
     if (!e.valid || !(e.sigma_h_m > 0) || !(e.sigma_v_m > 0) || !std::isfinite(e.dE_m) || !std::isfinite(e.dN_m) ||
-        !std::isfinite(e.dH_m))
+        !std::isfinite(e.dH_m) || !std::isfinite(e.t_s) || !std::isfinite(e.azimuth_rad))
       continue;
     idx.push_back(k);
-    z[0].push_back(e.dE_m / e.sigma_h_m);
-    z[1].push_back(e.dN_m / e.sigma_h_m);
-    z[2].push_back(e.dH_m / e.sigma_v_m);
+    t.push_back(e.t_s);
+    const double az = std::isfinite(e.azimuth_rad) ? e.azimuth_rad : 0.0;
+    z[0].push_back((e.dE_m * std::cos(az) - e.dN_m * std::sin(az)) / e.sigma_h_m);  // across, right positive
+    z[1].push_back(e.dH_m / e.sigma_v_m);
   }
   const std::size_t m = idx.size();
-  if (m < static_cast<std::size_t>(std::max(3 * p.min_epochs, 1))) return out;
-  if (p.detrend_half_window_s > 0) {
-    // Running median per component over +-detrend_half_window_s (two pointers over time).
-    std::vector<double> d[3], win;
-    std::size_t lo = 0, hi = 0;
-    for (int c = 0; c < 3; ++c) d[c].resize(m);
-    for (std::size_t i = 0; i < m; ++i) {
-      const double t = r[idx[i]].t_s;
-      while (hi < m && r[idx[hi]].t_s <= t + p.detrend_half_window_s) ++hi;
-      while (lo < i && r[idx[lo]].t_s < t - p.detrend_half_window_s) ++lo;
-      for (int c = 0; c < 3; ++c) {
-        win.assign(z[c].begin() + static_cast<std::ptrdiff_t>(lo), z[c].begin() + static_cast<std::ptrdiff_t>(hi));
-        d[c][i] = z[c][i] - median_of(std::move(win));
-      }
-    }
-    for (int c = 0; c < 3; ++c) z[c] = std::move(d[c]);
+  const auto min_n = static_cast<std::size_t>(std::max(p.min_epochs, 1));
+  if (m < 2 * min_n) return out;
+  std::vector<double> sum[kComponents];
+  for (int c = 0; c < kComponents; ++c) {
+    sum[c].assign(m + 1, 0.0);
+    for (std::size_t i = 0; i < m; ++i) sum[c][i + 1] = sum[c][i] + z[c][i];
   }
-  // Centred window means (two pointers over time).
-  std::vector<double> mean[3];
-  for (auto& v : mean) v.assign(m, NAN);
+  // Segment of each epoch: a new one after more than max_gap_s without a valid fix.
+  std::vector<std::size_t> seg_begin(m), seg_end(m);
+  for (std::size_t i = 0, b = 0; i < m; ++i) {
+    if (i > 0 && t[i] - t[i - 1] > p.max_gap_s) b = i;
+    seg_begin[i] = b;
+  }
+  for (std::size_t i = m, e = m; i-- > 0;) {
+    seg_end[i] = e;
+    if (i > 0 && t[i] - t[i - 1] > p.max_gap_s) e = i;
+  }
+  // Step estimate at i: mean over [t_i, t_i + w) minus mean over [t_i - w, t_i), in its segment.
+  std::vector<double> step[kComponents];
+  for (auto& v : step) v.assign(m, NAN);
   std::vector<uint8_t> tested(m, 0);
-  std::size_t lo = 0, hi = 0;
-  double sum[3] = {0, 0, 0};
-  std::size_t typical = 0;
+  std::size_t lo = 0, hi = 0, typical = 0;
   for (std::size_t i = 0; i < m; ++i) {
-    const double t = r[idx[i]].t_s;
-    while (hi < m && r[idx[hi]].t_s <= t + p.half_window_s) {
-      for (int c = 0; c < 3; ++c) sum[c] += z[c][hi];
-      ++hi;
-    }
-    while (lo < i && r[idx[lo]].t_s < t - p.half_window_s) {
-      for (int c = 0; c < 3; ++c) sum[c] -= z[c][lo];
-      ++lo;
-    }
-    const std::size_t cnt = hi - lo;
-    if (cnt < static_cast<std::size_t>(p.min_epochs)) continue;
+    lo = std::max(lo, seg_begin[i]);
+    while (lo < i && t[lo] < t[i] - p.half_window_s) ++lo;
+    hi = std::max(hi, i);
+    while (hi < seg_end[i] && t[hi] < t[i] + p.half_window_s) ++hi;
+    const std::size_t nb = i - lo, na = hi - i;
+    if (nb < min_n || na < min_n) continue;
     tested[i] = 1;
-    typical = std::max(typical, cnt);
-    for (int c = 0; c < 3; ++c) mean[c][i] = sum[c] / static_cast<double>(cnt);
+    typical = std::max(typical, std::min(nb, na));
+    for (int c = 0; c < kComponents; ++c)
+      step[c][i] = (sum[c][hi] - sum[c][i]) / static_cast<double>(na) - (sum[c][i] - sum[c][lo]) / static_cast<double>(nb);
   }
-  // Robust centre and scale of the window means per component. The floor (half the scale of a
-  // window mean of white unit noise) keeps a smoother that follows its fixes closely (tiny MAD)
-  // from turning ordinary scatter into suspects.
-  double med[3], s[3];
-  const double floor = 0.5 / std::sqrt(static_cast<double>(std::max<std::size_t>(typical, 1)));
-  for (int c = 0; c < 3; ++c) {
+  // Robust centre and scale per component. The floor (half the scale of a step of white unit
+  // noise) keeps a smoother that follows its fixes closely (tiny MAD) from turning ordinary
+  // scatter into steps.
+  double med[kComponents], s[kComponents];
+  const double floor = 0.5 * std::sqrt(2.0 / static_cast<double>(std::max<std::size_t>(typical, 1)));
+  for (int c = 0; c < kComponents; ++c) {
     std::vector<double> v;
     v.reserve(m);
     for (std::size_t i = 0; i < m; ++i)
-      if (tested[i]) v.push_back(mean[c][i]);
-    if (v.size() < static_cast<std::size_t>(p.min_epochs)) return out;
+      if (tested[i]) v.push_back(step[c][i]);
+    if (v.size() < min_n) return out;
     med[c] = median_of(v);
     for (double& x : v) x = std::fabs(x - med[c]);
     s[c] = std::max(1.4826 * median_of(std::move(v)), floor);
     out.scale[c] = s[c];
   }
+  std::vector<double> chi2(m, 0.0);
   for (std::size_t i = 0; i < m; ++i) {
     if (!tested[i]) continue;
-    double u[3], w[3], t2 = 0, uu = 0, uw = 0;
-    for (int c = 0; c < 3; ++c) {
-      u[c] = (mean[c][i] - med[c]) / s[c];
-      w[c] = (z[c][i] - med[c]) / s[c];
-      t2 += u[c] * u[c];
-      uu += u[c] * u[c];
-      uw += u[c] * w[c];
+    for (int c = 0; c < kComponents; ++c) {
+      const double u = (step[c][i] - med[c]) / s[c];
+      chi2[i] += u * u;
     }
-    // Own residual along the window mean: more than half of the mean's length.
-    if (t2 > p.chi2_threshold && uw > 0.5 * uu) out.suspect[idx[i]] = 1;
   }
-  // Join suspects separated by short gaps, then widen every stretch (both over valid epochs).
-  std::vector<uint8_t> flag(m, 0);
-  for (std::size_t i = 0; i < m; ++i) flag[i] = out.suspect[idx[i]];
-  std::size_t last = m;  // index of the previous suspect
+  // Steps: local maxima above the threshold within +-half_window_s in the segment (ties: the first).
+  std::vector<std::size_t> steps;
   for (std::size_t i = 0; i < m; ++i) {
-    if (!flag[i]) continue;
-    if (last < m && i - last - 1 <= static_cast<std::size_t>(std::max(p.fill_gap_epochs, 0)))
-      for (std::size_t j = last + 1; j < i; ++j) flag[j] = 1;
-    last = i;
+    if (!tested[i] || !(chi2[i] > p.chi2_threshold)) continue;
+    bool peak = true;
+    for (std::size_t j = i; j-- > seg_begin[i] && t[j] > t[i] - p.half_window_s;) peak = peak && chi2[j] < chi2[i];
+    for (std::size_t j = i + 1; j < seg_end[i] && t[j] < t[i] + p.half_window_s; ++j) peak = peak && chi2[j] <= chi2[i];
+    if (peak) steps.push_back(i);
   }
-  std::vector<uint8_t> widened = flag;
-  const auto d = static_cast<std::size_t>(std::max(p.dilate_epochs, 0));
-  for (std::size_t i = 0; i < m; ++i)
-    if (flag[i])
-      for (std::size_t j = i > d ? i - d : 0; j <= std::min(m - 1, i + d); ++j) widened[j] = 1;
-  for (std::size_t i = 0; i < m; ++i) out.suspect[idx[i]] = widened[i];
+  out.steps = steps.size();
+  // Pair a step with the next one when it returns (opposite direction, same segment, in time).
+  auto opposition = [&](std::size_t a, std::size_t b) {
+    double ab = 0, aa = 0, bb = 0;
+    for (int c = 0; c < kComponents; ++c) {
+      const double ua = (step[c][a] - med[c]) / s[c], ub = (step[c][b] - med[c]) / s[c];
+      ab += ua * ub, aa += ua * ua, bb += ub * ub;
+    }
+    return -ab / std::sqrt(aa * bb);
+  };
+  std::vector<uint8_t> flag(m, 0);
+  for (std::size_t q = 0; q + 1 < steps.size(); ++q) {
+    const std::size_t a = steps[q], b = steps[q + 1];
+    if (seg_begin[a] != seg_begin[b] || t[b] - t[a] > p.max_duration_s || opposition(a, b) < p.min_opposition) continue;
+    const auto d = static_cast<std::size_t>(std::max(p.dilate_epochs, 0));
+    const std::size_t from = a > seg_begin[a] + d ? a - d : seg_begin[a];
+    const std::size_t to = std::min(b + d, seg_end[b]);  // exclusive: b itself is the first good fix
+    for (std::size_t i = from; i < to; ++i) flag[i] = 1;
+    ++q;  // b closed this stretch
+  }
+  for (std::size_t i = 0; i < m; ++i) out.suspect[idx[i]] = flag[i];
   bool prev = false;
   for (std::size_t k = 0; k < n; ++k) {
     if (out.suspect[k]) {

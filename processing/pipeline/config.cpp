@@ -79,6 +79,7 @@ ConfigResult parse_config(std::string_view text, std::string_view source_name) {
   r.key("filter.q_gauge_rate_m_per_m", number(f.process.gauge_rate_m_per_m, 1e-12, 10.0));
   r.key("filter.q_vertical_curvature_per_m", number(f.process.vertical_curvature_per_m, 1e-12, 10.0));
   r.key("filter.q_gradient_offset_rate_rad_m", number(f.process.gradient_offset_rate_rad_m, 1e-12, 10.0));
+  r.key("filter.q_curvature_bias_per_m_sqrt_m", number(f.process.curvature_bias_per_m_sqrt_m, 0.0, 1.0));
   r.key("filter.reference_interval_s", number(f.reference_interval_s, 0.0, 100.0));
   r.key("filter.gating", boolean(f.gating.enabled));
   r.key("filter.gate_reset_after", integer(f.gating.reset_after, 0, 100000));

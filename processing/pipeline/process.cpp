@@ -641,6 +641,7 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
             e.dN_m = gps_N[k] - det.smoothed.x(estimation::kNorthing, c);
             e.dH_m = gps_H[k] - det.smoothed.x(estimation::kHeight, c);
             e.sigma_h_m = g.sigma.horizontal_m, e.sigma_v_m = g.sigma.vertical_m;
+            e.azimuth_rad = det.smoothed.x(estimation::kAzimuth, c);
           }
           auto w = estimation::detect_wrong_fixes(rr, cfg.wrong_fix);
           const bool same = w.suspect == wrong_fix;
@@ -691,13 +692,16 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
           // was then 2.4e-4 /m RMS off the truth instead of 5e-5); where the two disagree by
           // more than 2e-3 /m (a wheel slip: 0.1 m on one wheel makes 0.03 /m over the 2 m slope
           // window) the GPS one is kept.
+          // The observation itself is the wheels' raw curvature: the filter estimates its bias as a
+          // state (estimation::kCurvatureBias), which follows the dirt and cannot take up a wrong
+          // fix; the running median serves the slip test and the centripetal term only.
           const double bw = cfg.odometer_curvature_bias_window_m;
           const VectorXd diff = kappa_adc - kappa_odo;
           const VectorXd bias = running_median(ch, diff, bw);
           for (Eigen::Index i = 0; i < n; ++i) {
             const double k = kappa_odo[i] + bias[i];
             const bool agree = std::isfinite(k) && std::abs(k - kappa_adc[i]) < 2e-3;
-            kappa_obs[i] = agree ? k : kNaN;
+            kappa_obs[i] = agree ? kappa_odo[i] : kNaN;
             if (agree) kappa_adc[i] = k;
           }
         }

@@ -1,4 +1,4 @@
-// Tests of the 13-state absolute model against closed forms and a synthetic track with known truth.
+// Tests of the absolute model (13 states + wheel curvature bias) against closed forms and a synthetic track with known truth.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -276,7 +276,7 @@ TEST(AbsoluteModel, WheelCurvatureExposesAWrongFix) {
       if (!(obs[k].mask & kObsPosition)) continue;
       const auto kk = static_cast<Eigen::Index>(k);
       res.push_back({truth[k].t_s, obs[k].E_m - r.smoothed.x(kEasting, kk), obs[k].N_m - r.smoothed.x(kNorthing, kk),
-                     obs[k].H_m - r.smoothed.x(kHeight, kk), nz.gps_h_m, nz.gps_v_m, true});
+                     obs[k].H_m - r.smoothed.x(kHeight, kk), nz.gps_h_m, nz.gps_v_m, true, r.smoothed.x(kAzimuth, kk)});
       at.push_back(k);
     }
     const WrongFixResult w = detect_wrong_fixes(res, {});
@@ -328,6 +328,57 @@ TEST(AbsoluteModel, WheelCurvatureExposesAWrongFix) {
   EXPECT_GT(in_a.value(), 0.015);  // GPS only: pulled most of the way
   EXPECT_LT(in_c.value(), 0.3 * in_a.value());
   EXPECT_GT(b.forward_stats.used[6], e.size() / 2);  // the curvature group is counted
+}
+
+// The wheels' curvature with a bias that walks (dirt: 1e-5 /m per sqrt(m)) from 1e-3 /m (a radius
+// ratio calibrated 1.4e-3 wrong), and a 30 s GPS outage: the bias state follows the walk where
+// there are fixes and carries it through the outage, so the wheels bridge it; a filter told the
+// bias is zero bends the plan by the bias instead.
+TEST(AbsoluteModel, WheelCurvatureBiasIsAState) {
+  const SyntheticTrack track(400.0);
+  const SimNoise nz;
+  std::vector<TruthEpoch> truth;
+  auto e = test::simulate(track, test::uniform_times(320.0, 0.2), 5, nz, truth);
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> g(0.0, 1.0);
+  std::vector<double> bias(e.size());
+  double b = 1e-3;
+  auto in_outage = [&](std::size_t k) { return truth[k].t_s >= 150.0 && truth[k].t_s < 180.0; };
+  for (std::size_t k = 0; k < e.size(); ++k) {
+    if (k > 0) b += 1e-5 * std::sqrt(truth[k].l - truth[k - 1].l) * g(rng);
+    bias[k] = b;
+    e[k].mask |= kObsCurvature;
+    e[k].kappa_per_m = truth[k].kappa + b + 5e-5 * g(rng);
+    if (in_outage(k)) e[k].mask &= static_cast<uint8_t>(~(kObsPosition | kObsHeight));
+  }
+  AbsoluteModelParams p = test::params_for(nz);
+  p.noise.curvature_per_m = 1e-4;
+  const SmootherResult r = smooth(e, p);
+  ASSERT_TRUE(r.ok) << r.error;
+  AbsoluteModelParams blind = p;  // the bias held at zero
+  blind.process.curvature_bias_per_m_sqrt_m = 0.0;
+  for (StateSigma* s : {&blind.initial_sigma, &blind.diffuse_sigma, &blind.backward_ekf_sigma}) (*s)(kCurvatureBias) = 1e-12;
+  const SmootherResult z = smooth(e, blind);
+  ASSERT_TRUE(z.ok) << z.error;
+  Rms bias_err, out_r, out_z;
+  int inside = 0, total = 0;
+  for (std::size_t k = 50; k + 50 < e.size(); ++k) {
+    const auto kk = static_cast<Eigen::Index>(k);
+    const double err = r.smoothed.x(kCurvatureBias, kk) - bias[k];
+    bias_err.add(err);
+    ++total;
+    if (std::fabs(err) <= 3.0 * r.smoothed.sigma(kCurvatureBias, kk)) ++inside;
+    if (in_outage(k)) out_r.add(across(truth[k], r.smoothed.x, kk)), out_z.add(across(truth[k], z.smoothed.x, kk));
+  }
+  std::printf("bias error RMS %.3g /m, across in the outage %.2f mm (bias held at 0: %.2f mm)\n", bias_err.value(),
+              1e3 * out_r.value(), 1e3 * out_z.value());
+  // 1 Hz fixes at 8 mm fix the bias over about 35 m, in which it walks by 6e-5: a few 1e-5.
+  EXPECT_LT(bias_err.value(), 5e-5);
+  EXPECT_GT(static_cast<double>(inside) / total, 0.95) << inside << " of " << total;
+  // What the fixes on both sides leave of 1e-3 /m over 36 m of outage: about 25 mm.
+  EXPECT_GT(out_z.value(), 0.010);
+  EXPECT_LT(out_r.value(), 0.3 * out_z.value());
+  EXPECT_EQ(r.forward_stats.rejected[6], 0u);  // bit 6: kObsCurvature; a bias the model cannot follow is gated
 }
 
 // Synthetic truth: the smoother beats the forward filter and the raw observations, and its errors

@@ -46,13 +46,62 @@ TEST(WrongFix, FindsACentimetreOffsetStretch) {
   EXPECT_EQ(w.stretches, 1u);
 }
 
-TEST(WrongFix, FindsAHalfSizeOffsetAsTheFirstSmoothingLeavesIt) {
-  // The first smoothing follows a wrong fix about half way: 1.8 cm across-track remains.
-  const auto r = series(300, 2, 150, 20, 0.0127, 0.0127, 0.02);
+// What the detection smoothing leaves when the wheels' curvature bias lets it bend towards a
+// wrong fix: a smooth bulge (here 60 % of the offset, over about 50 s) is subtracted from every
+// residual, so inside the stretch only 40 % of the offset remains and the good fixes on both sides
+// show 1-2 cm the other way. The steps at the stretch's ends keep their full size.
+TEST(WrongFix, FindsAStretchTheSmootherBentTowards) {
+  auto r = series(300, 2, 150, 20, 0.03, -0.02, 0.04);
+  for (int k = 0; k < 300; ++k) {
+    const double x = (k - 160.0) / 15.0, bulge = 0.6 * std::exp(-0.5 * x * x);
+    auto& e = r[static_cast<size_t>(k)];
+    e.dE_m -= bulge * 0.03, e.dN_m -= bulge * -0.02, e.dH_m -= bulge * 0.04;
+  }
   const WrongFixResult w = detect_wrong_fixes(r, {});
-  int inside = 0;
-  for (int k = 150; k < 170; ++k) inside += w.suspect[static_cast<size_t>(k)];
-  EXPECT_GE(inside, 10) << "of 20";
+  int inside = 0, outside = 0;
+  for (int k = 0; k < 300; ++k) (k >= 150 && k < 170 ? inside : outside) += w.suspect[static_cast<size_t>(k)];
+  // A step is placed to about one epoch in noise, the widening covers one: 18 of 20 at worst.
+  EXPECT_GE(inside, 18);
+  EXPECT_LE(outside, 2) << "one epoch of widening on each side";
+  EXPECT_EQ(w.stretches, 1u);
+}
+
+// Inside a stretch left out of a smoothing the smoothed chainage drifts with the odometer scale's
+// walk: centimetres along-track, nothing across. No step may come of it.
+TEST(WrongFix, AlongTrackDriftMakesNoStep) {
+  auto r = series(300, 5);
+  const double az = 0.7;  // north-east; along = (sin az, cos az), across = (cos az, -sin az)
+  for (int k = 0; k < 300; ++k) {
+    auto& e = r[static_cast<size_t>(k)];
+    e.azimuth_rad = az;
+    // 10 cm along-track from 150 to 170 s (the worst the pipeline showed), a sharp return after.
+    const double along = (k >= 150 && k < 170) ? 0.005 * (k - 149) : 0.0;
+    e.dE_m += along * std::sin(az), e.dN_m += along * std::cos(az);
+  }
+  EXPECT_EQ(detect_wrong_fixes(r, {}).suspects, 0u);
+  // The same offset across-track is found.
+  auto q = series(300, 5, 150, 20);
+  for (int k = 150; k < 170; ++k) {
+    auto& e = q[static_cast<size_t>(k)];
+    e.azimuth_rad = az;
+    e.dE_m += 0.035 * std::cos(az), e.dN_m -= 0.035 * std::sin(az);
+  }
+  for (auto& e : q) e.azimuth_rad = az;
+  EXPECT_GE(detect_wrong_fixes(q, {}).suspects, 18u);
+}
+
+// One step without a return (an offset from some epoch to the end of the series, or from an
+// outage to the end): either side could be wrong, nothing is flagged; and no window reaches
+// across an outage, so an offset that begins right after one is not paired with anything before.
+TEST(WrongFix, UnpairedStepsAndOutagesAreNotFlagged) {
+  const auto tail = series(300, 6, 200, 100, 0.03, -0.02, 0.04);
+  const WrongFixResult a = detect_wrong_fixes(tail, {});
+  EXPECT_EQ(a.suspects, 0u);
+  EXPECT_GE(a.steps, 1u);
+  auto gap = series(300, 7, 120, 30, 0.03, -0.02, 0.04);
+  for (int k = 100; k < 120; ++k) gap[static_cast<size_t>(k)].valid = false;  // 20 s outage before the offset
+  const WrongFixResult b = detect_wrong_fixes(gap, {});
+  EXPECT_EQ(b.suspects, 0u) << "the offset's start is the outage's end: no step to pair";
 }
 
 TEST(WrongFix, NoSuspectsInThreeHoursOfGoodFixes) {
