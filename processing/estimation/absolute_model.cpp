@@ -798,8 +798,10 @@ void run_backward(const Runner& R, SmootherResult& res, std::vector<BackwardChec
     if (checkpoints && (k + 1 == n || (k + 1) % kBlock == 0)) (*checkpoints)[k / kBlock] = {x, P, ctx.gate};
     backward_epoch(R, ctx, k, x, P, L, res.backward_used[k], res.backward_rejected[k], nullptr, nullptr);
     const auto kk = static_cast<Eigen::Index>(k);
-    res.backward.x.col(kk) = x;
-    write_sigma(P, res.backward.sigma.col(kk).data());
+    if (R.opt.keep_backward) {
+      res.backward.x.col(kk) = x;
+      write_sigma(P, res.backward.sigma.col(kk).data());
+    }
   }
   res.backward_stats.epochs = n;
 }
@@ -1030,8 +1032,8 @@ SmootherResult smooth(std::span<const EpochObservations> e, const AbsoluteModelP
   if (!check_epochs(e, res)) return res;
   const std::size_t n = e.size();
   const Runner R{e, p, opt, odometer_origin(e)};
-  allocate(res.forward, n);
-  allocate(res.backward, n);
+  if (opt.keep_forward) allocate(res.forward, n);
+  if (opt.keep_backward) allocate(res.backward, n);
   allocate(res.smoothed, n);
   if (opt.store_covariance) res.smoothed_covariance.resize(n);
   const bool rts = opt.kind == SmootherKind::Rts;
@@ -1073,8 +1075,10 @@ SmootherResult smooth(std::span<const EpochObservations> e, const AbsoluteModelP
     update_epoch(ctx, e[k], x, P, R.ref(k), res.forward_used[k], res.forward_rejected[k]);
     hold(P, p);
     const auto kk = static_cast<Eigen::Index>(k);
-    res.forward.x.col(kk) = x;
-    write_sigma(P, res.forward.sigma.col(kk).data());
+    if (opt.keep_forward) {
+      res.forward.x.col(kk) = x;
+      write_sigma(P, res.forward.sigma.col(kk).data());
+    }
     if (rts) {
       fx_post[k] = x, fP_post[k] = to_full(P);
       continue;

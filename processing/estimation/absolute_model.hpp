@@ -241,6 +241,11 @@ struct SmootherOptions {
   std::span<const StateVector> initial_forward = {};
   std::span<const StateVector> initial_backward = {};
   bool store_covariance = false;  ///< also keep the full smoothed covariance per epoch
+  /// smooth() only: also return the forward / backward filter's estimates (SmootherResult::forward,
+  /// ::backward; 2 x 14 doubles per epoch each, 240 MB apiece for 3 h at 50 Hz). When false that
+  /// member stays empty (0 columns); the smoothed estimates and all counts are the same.
+  bool keep_forward = true;
+  bool keep_backward = true;
 };
 
 /// Estimates of one filter over all epochs.
@@ -287,7 +292,7 @@ struct FilterStats {
 struct SmootherResult {
   bool ok = false;
   std::string error;                 ///< why not ok (unsorted epochs, no data, ...)
-  Estimates forward, backward, smoothed;
+  Estimates forward, backward, smoothed;  ///< forward / backward empty unless kept (SmootherOptions)
   FilterStats forward_stats, backward_stats;
   std::vector<uint8_t> forward_used, forward_rejected;    ///< ObservationBits per epoch
   std::vector<uint8_t> backward_used, backward_rejected;

@@ -599,6 +599,12 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
       }
       estimation::SmootherOptions opt;
       if (!reference.empty()) opt.reference = reference;
+      // Only the last smoothing's forward filter is a product (--raw); nothing reads the backward
+      // filter's estimates (their memory is a quarter of a long run's peak).
+      opt.keep_backward = false;
+      opt.keep_forward = out.with_raw && iter + 1 == n_iter;
+      estimation::SmootherOptions opt_detect = opt;
+      opt_detect.keep_forward = false;
       const bool detect = cfg.wrong_fix.enabled && iter + 1 == n_iter;
       if (!detect) {
         res = estimation::smooth(obs, cfg.filter, opt);
@@ -627,7 +633,7 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
         }
         for (int round = 0; round < 2; ++round) {
           set_gps_masks();
-          const auto det = estimation::smooth(obs, cfg.filter, opt);
+          const auto det = estimation::smooth(obs, cfg.filter, opt_detect);
           if (!det.ok) return error = "pass " + std::to_string(pass_no) + ": " + det.error, false;
           std::vector<estimation::GpsResidual> rr(static_cast<size_t>(ng));
           for (Eigen::Index k = 0; k < ng; ++k) {
