@@ -892,6 +892,19 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
                             {"start_t_gps_s", (t0 + Duration::from_seconds(ua)).seconds()},
                             {"duration_s", ub - ua}, {"epochs", slots.size()}, {"gps_epochs", ng},
                             {"bridged_epochs", bridged}, {"gps_wrong_fix_epochs", wrong_fix_epochs}});
+    if (fs.used[6] > 0) {
+      // The wheels' curvature bias as the smoother saw it (kObsCurvature, bit 6), in the
+      // direction of motion: a radius calibration error shows as its mean (1e-4 /m is about
+      // 1.4e-4 in the radius ratio), wheel dirt as its spread. Not a product, a health figure.
+      double lo = kInf, hi = -kInf, sum = 0;
+      const Eigen::Index ne = res.smoothed.x.cols();
+      for (Eigen::Index c = 0; c < ne; ++c) {
+        const double b = res.smoothed.x(estimation::kCurvatureBias, c);
+        lo = std::min(lo, b), hi = std::max(hi, b), sum += b;
+      }
+      pass_summary.back()["wheel_curvature_bias_per_m"] = {
+          {"mean", ne ? sum / static_cast<double>(ne) : kNaN}, {"min", lo}, {"max", hi}};
+    }
   }
   if (out.epochs.rows() == 0) return error = "no pass had enough ADC samples to be processed", false;
 

@@ -85,10 +85,27 @@ TEST(ProcessE2E, WritesAllProductsWithTheDocumentedColumns) {
   EXPECT_EQ(s["passes"].size(), 1u);
   EXPECT_EQ(s["timing"]["method"], "pps-offline-two-sided");
   EXPECT_GT(s["gps_epochs_used"].get<int>(), 150);
-  // short-gps has one wrong RTK fix of 20 s (config/scenarios/short-gps.toml); whatever is
-  // flagged is a minority of the fixes and listed with its stretches.
+  // short-gps has one wrong RTK fix from 60 to 80 s (config/scenarios/short-gps.toml; the truth
+  // file starts at the scenario's t = 0): found as one stretch, its ends to within 2 s (a step
+  // is placed to about one epoch, the stretch widened by one epoch on each side).
   EXPECT_TRUE(s["gps_wrong_fix"]["enabled"].get<bool>());
-  EXPECT_LT(s["gps_wrong_fix"]["epochs"].get<int>(), 40);
+  {
+    std::string terr;
+    const auto T = trolley::products::read_csv(f.truth.string(), terr);
+    ASSERT_TRUE(T) << terr;
+    const double t0 = T->col("t_gps_s").front();
+    const auto& st = s["gps_wrong_fix"]["stretches"];
+    ASSERT_EQ(st.size(), 1u) << st.dump();
+    EXPECT_NEAR(st[0]["start_t_gps_s"].get<double>() - t0, 60.0, 2.0);
+    EXPECT_NEAR(st[0]["end_t_gps_s"].get<double>() - t0, 79.0, 2.0);  // the last wrong fix is at 79 s
+  }
+  // The wheels' curvature bias the smoother estimated: there, and small (the simulated radii are
+  // calibrated; dirt walks it by about 1e-5 /m per sqrt(m), 1.6e-4 over the run at 1 sigma).
+  const auto& wb = s["passes"][0]["wheel_curvature_bias_per_m"];
+  ASSERT_TRUE(wb.is_object()) << s["passes"][0].dump();
+  EXPECT_LE(wb["min"].get<double>(), wb["mean"].get<double>());
+  EXPECT_LE(wb["mean"].get<double>(), wb["max"].get<double>());
+  EXPECT_LT(std::abs(wb["mean"].get<double>()), 5e-4);
   EXPECT_EQ(s["geoid"]["source"], "receiver");
   EXPECT_EQ(s["passes"][0]["synchronisation"], "local cubic polynomials (5.3.4)");  // a polled ADC
   // Residuals of RTK fixed solutions against the smoothed track: a few mm across, ~1-2 cm in
