@@ -49,6 +49,7 @@ ConfigResult parse_config(std::string_view text, std::string_view source_name) {
   r.key("gps.wrong_fix_half_window_s", number(c.wrong_fix.half_window_s, 1.0, 600.0));
   r.key("gps.wrong_fix_chi2", number(c.wrong_fix.chi2_threshold, 1.0, 1e6));
   r.key("gps.wrong_fix_deweight", number(c.wrong_fix_deweight, 1.0, 1000.0));
+  r.key("gps.wrong_fix_rounds", integer(c.wrong_fix_rounds, 1, 10));
   std::string kind;
   auto& p = c.projection;
   r.key("gps.projection.kind", choice(kind, {"transverse-mercator", "utm", "local"}));

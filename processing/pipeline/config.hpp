@@ -60,6 +60,11 @@ struct ProcessingConfig {
   estimation::WrongFixParams wrong_fix;    ///< [gps] wrong_fix_*: wrong RTK fixes from smoothed residuals
   /// [gps] wrong_fix_deweight: sigma factor of the fixes in the detection smoothing (see process.cpp)
   double wrong_fix_deweight = 3.0;
+  /// [gps] wrong_fix_rounds: detection smoothings, each without the previous one's suspects
+  /// (stops early when they no longer change). The step test finds a stretch's ends in the
+  /// first round: a second changed nothing on short-gps and fwd-bwd-gps (seeds 1-8) nor on
+  /// long-gps, and costs one smoothing (1.9 s of long-gps's 11.5 s).
+  int wrong_fix_rounds = 1;
   bool projection_from_run = true;         ///< [gps.projection] unset: the run manifest's projection
   models::ProjectionSpec projection;       ///< [gps.projection]
   GeoidSpec geoid;                         ///< [gps.geoid]

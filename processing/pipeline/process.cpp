@@ -614,8 +614,8 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
         // Detection smoothing: the fixes at wrong_fix_deweight x their sigma, so that the wheels'
         // curvature, the odometer and the inclinations shape the track and a wrong fix shows in
         // the residuals at nearly its full size (at full weight the smoother is pulled half way
-        // and the test can end up flagging the good fixes next to it). Twice: the second time
-        // without the first round's suspects, to settle the stretch's ends.
+        // and the test can end up flagging the good fixes next to it). wrong_fix_rounds > 1
+        // repeats it without the previous round's suspects until they no longer change.
         const double f2 = cfg.wrong_fix_deweight * cfg.wrong_fix_deweight;
         std::fill(wrong_fix.begin(), wrong_fix.end(), uint8_t{0});
         auto set_gps_masks = [&]() {
@@ -631,7 +631,7 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
           var[static_cast<size_t>(k)] = {o.var_E_m2, o.var_N_m2, o.var_H_m2};
           o.var_E_m2 *= f2, o.var_N_m2 *= f2, o.var_H_m2 *= f2;
         }
-        for (int round = 0; round < 2; ++round) {
+        for (int round = 0; round < cfg.wrong_fix_rounds; ++round) {
           set_gps_masks();
           const auto det = estimation::smooth(obs, cfg.filter, opt_detect);
           if (!det.ok) return error = "pass " + std::to_string(pass_no) + ": " + det.error, false;
