@@ -164,7 +164,12 @@ struct ProcessNoise {
   double tangential_accel_m_s2 = 0.1;
   double curvature_rate_per_m2 = 0.001;      ///< dkappa (5.77), modified normal jerk
   double cant_second_derivative_rad_m2 = 1e-4;  ///< o
-  double odometer_scale_rate_per_m = 0.001;  ///< nu
+  /// nu. Table 6-3 has 1e-3; here 1e-4: with 1e-3 the scale may walk 1.2e-3 per sqrt(s) at walking
+  /// speed, and wherever fixes are missing (a wrong fix left out, an outage) the chainage drifts
+  /// by centimetres -- 45 mm RMS, 80 mm at worst over the 20 s of short-gps's excluded wrong fix,
+  /// against 3 mm with 1e-4 (tools/bench/accuracy, along-track). The wheels' radii change with
+  /// dirt by about 1e-5 per sqrt(m); 1e-4 leaves room for wear and a wet rail.
+  double odometer_scale_rate_per_m = 1e-4;
   double gauge_rate_m_per_m = 0.001;         ///< zeta
   double vertical_curvature_per_m = 0.001;   ///< kappa_v
   /// eta. Table 6-3 has 1e-4; here 1e-5: with 1e-4 the zero offset may walk 1e-3 rad in a minute

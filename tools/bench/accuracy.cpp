@@ -1,7 +1,8 @@
 // accuracy [--seed N] [--config FILE] [scenario.toml ...]: for each scenario, `trolley-sim log` + `trolley-sim truth`, `trolley-process run
 // --raw`, then RMS errors against truth of the raw measurement, the forward filter and the
-// smoother for across-track position, height, cant, gauge, twist and gradient, and the lag of
-// the smoothed cant (peak of the cross-correlation with truth).
+// smoother for across-track position, height, cant, gauge, twist and gradient (and along-track
+// position, which has no target), and the lag of the smoothed cant (peak of the
+// cross-correlation with truth).
 //
 // Comparison at equal GPS time: truth (100 Hz) is interpolated linearly to each epoch. Across-
 // track = position error projected on the truth azimuth's right normal; along-track errors do not
@@ -63,7 +64,7 @@ struct Stat {
 };
 
 struct Errors {
-  Stat across, height, cant, gauge, twist, gradient;
+  Stat across, along, height, cant, gauge, twist, gradient;
 };
 
 // Errors of an epochs-like table (smoothed or forward) against truth.
@@ -82,6 +83,7 @@ Errors compare(const Table& E, const Table& T,
     const double az = lerp(T.col("azimuth_rad"), a, w);
     const double dE = E.col("E_m")[k] - lerp(T.col("E_m"), a, w), dN = E.col("N_m")[k] - lerp(T.col("N_m"), a, w);
     r.across.add(1e3 * (dE * std::cos(az) - dN * std::sin(az)));
+    r.along.add(1e3 * (dE * std::sin(az) + dN * std::cos(az)));
     r.height.add(1e3 * (E.col("H_m")[k] - lerp(T.col("H_m"), a, w)));
     r.cant.add(E.col("cant_mm")[k] - lerp(T.col("cant_mm"), a, w));
     r.gauge.add(E.col("gauge_mm")[k] - lerp(T.col("gauge_mm"), a, w));
@@ -208,6 +210,7 @@ int main(int argc, char** argv) {
         const double az = lerp(T->col("azimuth_rad"), a, w);
         const double dE = RG->col("E_m")[k] - lerp(T->col("E_m"), a, w), dN = RG->col("N_m")[k] - lerp(T->col("N_m"), a, w);
         er.across.add(1e3 * (dE * std::cos(az) - dN * std::sin(az)));
+        er.along.add(1e3 * (dE * std::sin(az) + dN * std::cos(az)));
         er.height.add(1e3 * (RG->col("H_m")[k] - lerp(T->col("H_m"), a, w)));
       }
       Interp iq{T->col("t_gps_s")};
@@ -266,6 +269,7 @@ int main(int argc, char** argv) {
     };
     std::printf("%s%s:\n", name.c_str(), seed_arg.c_str());
     row("across-track", er.across, ef.across, es.across, "mm");
+    row("along-track", er.along, ef.along, es.along, "mm");  // no target; the odometer's share where fixes are missing
     row("height", er.height, ef.height, es.height, "mm");
     row("cant", er.cant, ef.cant, es.cant, "mm");
     row("gauge", er.gauge, ef.gauge, es.gauge, "mm");

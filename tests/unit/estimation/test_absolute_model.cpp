@@ -332,8 +332,8 @@ TEST(AbsoluteModel, WheelCurvatureExposesAWrongFix) {
 
 // The wheels' curvature with a bias that walks (dirt: 1e-5 /m per sqrt(m)) from 1e-3 /m (a radius
 // ratio calibrated 1.4e-3 wrong), and a 30 s GPS outage: the bias state follows the walk where
-// there are fixes and carries it through the outage, so the wheels bridge it; a filter told the
-// bias is zero bends the plan by the bias instead.
+// there are fixes and carries it through the outage, the curvature state is the track's, and the
+// wheels bridge the outage.
 TEST(AbsoluteModel, WheelCurvatureBiasIsAState) {
   const SyntheticTrack track(400.0);
   const SimNoise nz;
@@ -355,29 +355,30 @@ TEST(AbsoluteModel, WheelCurvatureBiasIsAState) {
   p.noise.curvature_per_m = 1e-4;
   const SmootherResult r = smooth(e, p);
   ASSERT_TRUE(r.ok) << r.error;
-  AbsoluteModelParams blind = p;  // the bias held at zero
-  blind.process.curvature_bias_per_m_sqrt_m = 0.0;
-  for (StateSigma* s : {&blind.initial_sigma, &blind.diffuse_sigma, &blind.backward_ekf_sigma}) (*s)(kCurvatureBias) = 1e-12;
-  const SmootherResult z = smooth(e, blind);
-  ASSERT_TRUE(z.ok) << z.error;
-  Rms bias_err, out_r, out_z;
+  Rms bias_err, kappa_err, out_across;
   int inside = 0, total = 0;
   for (std::size_t k = 50; k + 50 < e.size(); ++k) {
     const auto kk = static_cast<Eigen::Index>(k);
     const double err = r.smoothed.x(kCurvatureBias, kk) - bias[k];
     bias_err.add(err);
+    kappa_err.add(r.smoothed.x(kCurvature, kk) - truth[k].kappa);
     ++total;
     if (std::fabs(err) <= 3.0 * r.smoothed.sigma(kCurvatureBias, kk)) ++inside;
-    if (in_outage(k)) out_r.add(across(truth[k], r.smoothed.x, kk)), out_z.add(across(truth[k], z.smoothed.x, kk));
+    if (in_outage(k)) out_across.add(across(truth[k], r.smoothed.x, kk));
   }
-  std::printf("bias error RMS %.3g /m, across in the outage %.2f mm (bias held at 0: %.2f mm)\n", bias_err.value(),
-              1e3 * out_r.value(), 1e3 * out_z.value());
-  // 1 Hz fixes at 8 mm fix the bias over about 35 m, in which it walks by 6e-5: a few 1e-5.
+  std::printf("bias error RMS %.3g /m, curvature error RMS %.3g /m, across in the outage %.2f mm\n", bias_err.value(),
+              kappa_err.value(), 1e3 * out_across.value());
+  // 1 Hz fixes at 8 mm fix the bias over about 35 m, in which it walks by 6e-5: a few 1e-5, against
+  // the 1e-3 the wheels read. The curvature state is the track's to the wheels' own noise (5e-5
+  // per reading) and the circle model's error on the clothoids: a tenth of the bias it would
+  // otherwise carry.
   EXPECT_LT(bias_err.value(), 5e-5);
+  EXPECT_LT(kappa_err.value(), 1e-4);
   EXPECT_GT(static_cast<double>(inside) / total, 0.95) << inside << " of " << total;
-  // What the fixes on both sides leave of 1e-3 /m over 36 m of outage: about 25 mm.
-  EXPECT_GT(out_z.value(), 0.010);
-  EXPECT_LT(out_r.value(), 0.3 * out_z.value());
+  // In the middle of the outage the nearest fix is 18 m away, over which the bias walks by 4e-5
+  // at 1 sigma: 0.5 x 4e-5 x 18^2 = 7 mm at the middle, less towards the ends (a fixed 1e-3
+  // would bend the plan by 160 mm).
+  EXPECT_LT(out_across.value(), 0.010);
   EXPECT_EQ(r.forward_stats.rejected[6], 0u);  // bit 6: kObsCurvature; a bias the model cannot follow is gated
 }
 
