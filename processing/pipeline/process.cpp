@@ -867,16 +867,22 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
     }
     gps_used_total += static_cast<size_t>(ng);
     size_t wrong_fix_epochs = 0;
+    bool in_stretch = false;  // the previous usable fix was a suspect (epochs without one do not split a stretch)
     for (size_t k = 0; k < wrong_fix.size(); ++k) {
-      if (!wrong_fix[k]) continue;
+      if (!std::isfinite(gps_E[static_cast<Eigen::Index>(k)])) continue;
+      if (!wrong_fix[k]) {
+        in_stretch = false;
+        continue;
+      }
       ++wrong_fix_epochs;
       const double t = gps[gsel[k]].t.seconds();
-      if (k > 0 && wrong_fix[k - 1] && !wrong_fix_stretches.empty()) {
+      if (in_stretch) {
         wrong_fix_stretches.back()["end_t_gps_s"] = t;
         wrong_fix_stretches.back()["epochs"] = wrong_fix_stretches.back()["epochs"].get<size_t>() + 1;
       } else {
         wrong_fix_stretches.push_back({{"pass", pass_no}, {"start_t_gps_s", t}, {"end_t_gps_s", t}, {"epochs", 1}});
       }
+      in_stretch = true;
     }
     wrong_fix_total += wrong_fix_epochs;
     const auto& fs = res.forward_stats;
