@@ -1,7 +1,8 @@
 // process_throughput:
 //  1. epochs per second of forward filter + backward filter + two-filter smoother of the absolute
 //     model on one core, on synthetic observations shaped like a real run (ADC epochs at 50 Hz
-//     with odometer, cant, gauge, gradient; a GPS epoch every second) — best of 3;
+//     with odometer, cant, gauge, gradient and the wheel curvature, as processing/pipeline feeds
+//     them; a GPS epoch every second) — best of 3;
 //  2. wall time and peak resident memory of `trolley-process run` on the run that
 //     `trolley-sim log config/scenarios/long-gps.toml` writes (the simulation is not timed).
 #include <sched.h>
@@ -36,11 +37,15 @@ std::vector<estimation::EpochObservations> synthetic(size_t n_epochs) {
     const double t = static_cast<double>(i) * 0.02;
     o.t = GpsTime::from_ns(1400000000LL * 1000000000LL + static_cast<int64_t>(i) * 20000000LL);
     const double l = v * t, phi = l / R;
-    o.mask = estimation::kObsOdometer | estimation::kObsCant | estimation::kObsGauge | estimation::kObsGradient;
+    o.mask = estimation::kObsOdometer | estimation::kObsCant | estimation::kObsGauge | estimation::kObsGradient |
+             estimation::kObsCurvature;
     o.odometer_m = l + 0.002 * g(rng);
     o.beta_rad = 0.05 + 0.0005 * g(rng);
     o.gauge_m = 1.435 + 0.0002 * g(rng);
     o.alpha_rad = 0.002 + 0.001 * g(rng);
+    // The wheels' curvature with a wheel-radius bias of 2e-4 /m and the pipeline's sigma (the
+    // default MeasurementNoise::curvature_per_m).
+    o.kappa_per_m = 1.0 / R + 2e-4 + 2e-4 * g(rng);
     if (i % 50 == 0) {
       o.mask |= estimation::kObsPosition | estimation::kObsHeight;
       o.E_m = 600000 + R * std::sin(phi) + 0.008 * g(rng);
