@@ -1,6 +1,9 @@
 // Tests of the absolute model (13 states + wheel curvature bias) against closed forms and a synthetic track with known truth.
 #include <gtest/gtest.h>
 
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -629,6 +632,252 @@ TEST(AbsoluteModel, HeightAloneHasItsOwnInnovationStatistics) {
   EXPECT_GE(h.rms(), std::fabs(h.mean_z()));
   EXPECT_GT(h.rms(), 0.3);
   EXPECT_LT(h.rms(), 2.0);
+}
+
+
+// ---- equivalence with a plain dense evaluation ---------------------------------------------------
+//
+// The filters' kernels exploit structure (the uncoupled gauge, the sparsity of Phi and Gamma,
+// upper-triangle Joseph updates, padded strides, FMA contraction, reordered sums). The reference
+// below evaluates the same equations in the plainest way, on dense 14 x 14 Eigen matrices: EKF
+// prediction x = f(x), P = Phi P Phi^T + Gamma Q Gamma^T, (5.30); backward prediction by one
+// Newton step on f with Phi^-1 from a dense inverse, P = Phi^-1 (P + Gamma Q Gamma^T) Phi^-T;
+// Joseph updates (5.29) with the GPS block as ONE joint 3-dimensional update (the filter
+// decorrelates it into scalars: the same equations, other rounding); the two-filter combination
+// with Eigen's LLT. Gating is off (the reference has none) and nothing is held.
+namespace dense {
+
+using Mat = StateMatrix;
+using Vec = StateVector;
+
+struct Step {
+  Vec f;
+  Mat Phi;
+  Mat GQG;  // Gamma Q Gamma^T
+};
+
+Step linearise(const Vec& x, double dt, const AbsoluteModelParams& p) {
+  const double v = x(kSpeed), tau = x(kAzimuth), kap = x(kCurvature), np = x(kCantRate), al = x(kGradient);
+  const double st = std::sin(tau), ct = std::cos(tau), sa = std::sin(al), ca = std::cos(al);
+  const double dt2 = dt * dt, dt3 = dt2 * dt, vdt = v * dt;
+  Step s;
+  s.f = x;
+  s.f(kEasting) += v * st * dt + 0.5 * v * v * kap * ct * dt2;
+  s.f(kNorthing) += v * ct * dt - 0.5 * v * v * kap * st * dt2;
+  s.f(kChainage) += vdt;
+  s.f(kAzimuth) += kap * vdt;
+  s.f(kCantAngle) += np * vdt;
+  s.f(kHeight) += v * sa * dt;
+  Mat& F = s.Phi;
+  F.setIdentity();
+  F(kEasting, kSpeed) = st * dt + v * kap * ct * dt2;
+  F(kEasting, kAzimuth) = v * ct * dt - 0.5 * v * v * kap * st * dt2;
+  F(kEasting, kCurvature) = 0.5 * v * v * ct * dt2;
+  F(kNorthing, kSpeed) = ct * dt - v * kap * st * dt2;
+  F(kNorthing, kAzimuth) = -v * st * dt - 0.5 * v * v * kap * ct * dt2;
+  F(kNorthing, kCurvature) = -0.5 * v * v * st * dt2;
+  F(kChainage, kSpeed) = dt;
+  F(kAzimuth, kSpeed) = kap * dt;
+  F(kAzimuth, kCurvature) = vdt;
+  F(kCantAngle, kSpeed) = np * dt;
+  F(kCantAngle, kCantRate) = vdt;
+  F(kHeight, kSpeed) = sa * dt;
+  F(kHeight, kGradient) = v * ca * dt;
+  Eigen::Matrix<double, kStateCount, 8> G = Eigen::Matrix<double, kStateCount, 8>::Zero();
+  G(kEasting, 0) = 0.5 * st * dt2, G(kNorthing, 0) = 0.5 * ct * dt2, G(kChainage, 0) = 0.5 * dt2;
+  G(kSpeed, 0) = dt, G(kAzimuth, 0) = 0.5 * kap * dt2, G(kHeight, 0) = 0.5 * sa * dt2;
+  G(kEasting, 1) = ct * v * v * v * dt3 / 6.0, G(kNorthing, 1) = -st * v * v * v * dt3 / 6.0;
+  G(kAzimuth, 1) = 0.5 * v * v * dt2, G(kCurvature, 1) = vdt;
+  G(kCantAngle, 2) = 0.5 * v * v * dt2, G(kCantRate, 2) = vdt;
+  G(kOdometerScale, 3) = vdt;
+  G(kGauge, 4) = vdt;
+  G(kHeight, 5) = 0.5 * v * v * ca * dt2, G(kGradient, 5) = vdt;
+  G(kGradientOffset, 6) = vdt;
+  G(kCurvatureBias, 7) = 1.0;
+  const ProcessNoise& q = p.process;
+  const double scale = p.reference_interval_s / std::fabs(dt);
+  Eigen::Matrix<double, 8, 1> Q;
+  Q << q.tangential_accel_m_s2, q.curvature_rate_per_m2, q.cant_second_derivative_rad_m2,
+      q.odometer_scale_rate_per_m, q.gauge_rate_m_per_m, q.vertical_curvature_per_m, q.gradient_offset_rate_rad_m, 0.0;
+  Q = Q.cwiseProduct(Q) * scale;
+  Q(7) = q.curvature_bias_per_m_sqrt_m * q.curvature_bias_per_m_sqrt_m * std::fabs(vdt);
+  s.GQG = G * Q.asDiagonal() * G.transpose();
+  return s;
+}
+
+void symmetrise(Mat& P) { P = (0.5 * (P + P.transpose())).eval(); }
+
+// Joseph form (5.29) of an m-dimensional linear(ised) observation z = H x + noise(R).
+template <int m>
+void joseph(Vec& x, Mat& P, const Eigen::Matrix<double, m, kStateCount>& H, const Eigen::Matrix<double, m, 1>& nu,
+            const Eigen::Matrix<double, m, m>& R) {
+  const Eigen::Matrix<double, m, m> S = H * P * H.transpose() + R;
+  const Eigen::Matrix<double, kStateCount, m> K = P * H.transpose() * S.inverse();
+  x += K * nu;
+  const Mat IKH = Mat::Identity() - K * H;
+  P = IKH * P * IKH.transpose() + K * R * K.transpose();
+  symmetrise(P);
+}
+
+void scalar(Vec& x, Mat& P, std::initializer_list<std::pair<int, double>> h, double nu, double sigma) {
+  Eigen::Matrix<double, 1, kStateCount> H = Eigen::Matrix<double, 1, kStateCount>::Zero();
+  for (const auto& [i, v] : h) H(i) = v;
+  joseph<1>(x, P, H, Eigen::Matrix<double, 1, 1>(nu), Eigen::Matrix<double, 1, 1>(sigma * sigma));
+}
+
+void update(Vec& x, Mat& P, const EpochObservations& o, const AbsoluteModelParams& p, double l0) {
+  if (o.mask & kObsPosition) {  // E, N, H jointly with (5.74) (the test data has all three)
+    Eigen::Matrix<double, 3, kStateCount> H = Eigen::Matrix<double, 3, kStateCount>::Zero();
+    H(0, kEasting) = H(1, kNorthing) = H(2, kHeight) = 1.0;
+    Eigen::Matrix3d R;
+    R << o.var_E_m2, o.cov_EN_m2, o.cov_EH_m2, o.cov_EN_m2, o.var_N_m2, o.cov_NH_m2, o.cov_EH_m2, o.cov_NH_m2, o.var_H_m2;
+    const Eigen::Vector3d nu(o.E_m - x(kEasting), o.N_m - x(kNorthing), o.H_m - x(kHeight));
+    joseph<3>(x, P, H, nu, R);
+  }
+  auto sg = [](double given, double dflt) { return given > 0 ? given : dflt; };
+  if (o.mask & kObsOdometer) {
+    const double mu = x(kOdometerScale), dl = x(kChainage) - l0;
+    scalar(x, P, {{kChainage, mu}, {kOdometerScale, dl}}, o.odometer_m - (l0 + mu * dl),
+           sg(o.sigma_odometer_m, p.noise.odometer_m));
+  }
+  if (o.mask & kObsCant)
+    scalar(x, P, {{kCantAngle, 1.0}}, o.beta_rad - x(kCantAngle), sg(o.sigma_beta_rad, p.noise.beta_rad));
+  if (o.mask & kObsGauge) scalar(x, P, {{kGauge, 1.0}}, o.gauge_m - x(kGauge), sg(o.sigma_gauge_m, p.noise.gauge_m));
+  if (o.mask & kObsCurvature)
+    scalar(x, P, {{kCurvature, 1.0}, {kCurvatureBias, 1.0}}, o.kappa_per_m - x(kCurvature) - x(kCurvatureBias),
+           sg(o.sigma_kappa_per_m, p.noise.curvature_per_m));
+  if (o.mask & kObsGradient)
+    scalar(x, P, {{kGradient, 1.0}, {kGradientOffset, -1.0}}, o.alpha_rad - x(kGradient) + x(kGradientOffset),
+           sg(o.sigma_alpha_rad, p.noise.gradient_rad));
+}
+
+Mat prior(const StateSigma& s) { return s.cwiseProduct(s).asDiagonal(); }
+Vec sigma(const Mat& P) { return P.diagonal().cwiseMax(0.0).cwiseSqrt(); }
+
+struct Result {
+  Estimates forward, backward, smoothed;
+};
+
+Result smooth(const std::vector<EpochObservations>& e, const AbsoluteModelParams& p, const Vec& x0f, const Vec& x0b,
+              double l0) {
+  const auto n = static_cast<Eigen::Index>(e.size());
+  Result r;
+  for (Estimates* est : {&r.forward, &r.backward, &r.smoothed}) est->x.resize(kStateCount, n), est->sigma.resize(kStateCount, n);
+  std::vector<Vec> xb_pred(e.size());
+  std::vector<Mat> Pb_pred(e.size());
+  Vec x = x0b;
+  Mat P = prior(p.backward_ekf_sigma);
+  for (Eigen::Index k = n; k-- > 0;) {
+    const auto ku = static_cast<std::size_t>(k);
+    if (k + 1 < n) {
+      const double dt = (e[ku + 1].t - e[ku].t).seconds();
+      const Vec target = x;
+      Vec y = target - (linearise(target, dt, p).f - target);
+      const Step s = linearise(y, dt, p);
+      const Mat Pi = s.Phi.inverse();
+      y -= Pi * (s.f - target);
+      x = y;
+      P = Pi * (P + s.GQG) * Pi.transpose();
+      symmetrise(P);
+    }
+    xb_pred[ku] = x, Pb_pred[ku] = P;
+    update(x, P, e[ku], p, l0);
+    r.backward.x.col(k) = x, r.backward.sigma.col(k) = sigma(P);
+  }
+  x = x0f;
+  P = prior(p.initial_sigma);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const auto ku = static_cast<std::size_t>(k);
+    if (k > 0) {
+      const Step s = linearise(x, (e[ku].t - e[ku - 1].t).seconds(), p);
+      x = s.f;
+      P = s.Phi * P * s.Phi.transpose() + s.GQG;
+      symmetrise(P);
+    }
+    update(x, P, e[ku], p, l0);
+    r.forward.x.col(k) = x, r.forward.sigma.col(k) = sigma(P);
+    // Two-filter combination with the backward prediction: x + P (P + Pb)^-1 (xb - x), P - P (P + Pb)^-1 P.
+    const Eigen::LLT<Mat> llt(P + Pb_pred[ku]);
+    Vec d = xb_pred[ku] - x;
+    d(kAzimuth) = std::remainder(d(kAzimuth), 2.0 * M_PI);
+    r.smoothed.x.col(k) = x + P * llt.solve(d);
+    r.smoothed.sigma.col(k) = sigma(P - P * llt.solve(P));
+  }
+  return r;
+}
+
+}  // namespace dense
+
+// Worst difference of a filter's output from the dense reference, in units of the reference's
+// sigma of the same state and epoch (x), and relative to that sigma (sigma).
+struct Worst {
+  double x = 0, sigma = 0;
+  void add(const Estimates& a, const Estimates& ref) {
+    ASSERT_EQ(a.x.cols(), ref.x.cols());
+    for (Eigen::Index k = 0; k < a.x.cols(); ++k)
+      for (int s = 0; s < kStateCount; ++s) {
+        const double sg = ref.sigma(s, k);
+        x = std::max(x, std::fabs(a.x(s, k) - ref.x(s, k)) / sg);
+        sigma = std::max(sigma, std::fabs(a.sigma(s, k) - ref.sigma(s, k)) / sg);
+      }
+  }
+};
+
+// Wheel curvature at every epoch as the pipeline feeds it (kObsCurvature), with a bias.
+std::vector<EpochObservations> with_curvature(std::vector<EpochObservations> e, const std::vector<TruthEpoch>& truth) {
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> g(0.0, 1.0);
+  for (std::size_t k = 0; k < e.size(); ++k) {
+    e[k].mask |= kObsCurvature;
+    e[k].kappa_per_m = truth[k].kappa + 3e-4 + 2e-4 * g(rng);
+  }
+  return e;
+}
+
+// The optimised forward filter, backward filter and two-filter smoother against the dense
+// reference on the synthetic track (50 s at 20 Hz with 1 Hz GPS and the wheel curvature at every
+// epoch). The two evaluations round differently (FMA, order of sums, joint vs decorrelated GPS
+// update, the dense inverse of Phi). Tolerances, x in units of sigma and sigma relative:
+// forward 1e-9 (it starts from a tight prior: rounding stays near 1e-16 x the condition of P,
+// measured 2e-10 / 6e-13 before the kernels were optimised); backward and smoothed 1e-6: the
+// backward filter starts diffuse (1000 m on E, N, H, 10 m on l, against millimetres after the
+// first fixes), and its first updates cancel ~10 of the 16 digits (measured 1.1e-7 / 1.3e-7
+// backward, 4.8e-8 / 7.4e-8 smoothed with the session-2 kernels). Errors in the equations show far
+// above that: leaving out only Gamma's 1/2 kappa dt^2 azimuth term gives 1e-5 (forward sigma) to
+// 1e-3 (smoothed x).
+TEST(AbsoluteModel, FiltersAndSmootherMatchDenseReference) {
+  const SyntheticTrack track(200.0);
+  const SimNoise nz;
+  std::vector<TruthEpoch> truth;
+  const auto e = with_curvature(test::simulate(track, test::uniform_times(50.0, 0.05), 20, nz, truth), truth);
+  AbsoluteModelParams p = test::params_for(nz);
+  p.gating.enabled = false;
+  const StateVector x0f = initial_state_from_data(e, p, false), x0b = initial_state_from_data(e, p, true);
+  SmootherOptions opt;
+  opt.initial_forward = std::span<const StateVector>(&x0f, 1);
+  opt.initial_backward = std::span<const StateVector>(&x0b, 1);
+  const SmootherResult r = smooth(e, p, opt);
+  ASSERT_TRUE(r.ok) << r.error;
+  const dense::Result ref = dense::smooth(e, p, x0f, x0b, e.front().odometer_m);
+  Worst f, b, s;
+  f.add(r.forward, ref.forward);
+  b.add(r.backward, ref.backward);
+  s.add(r.smoothed, ref.smoothed);
+  std::printf("worst vs dense: forward x %.2e sigma %.2e, backward x %.2e sigma %.2e, smoothed x %.2e sigma %.2e\n",
+              f.x, f.sigma, b.x, b.sigma, s.x, s.sigma);
+  EXPECT_LT(f.x, 1e-9);
+  EXPECT_LT(f.sigma, 1e-9);
+  for (const Worst* w : {&b, &s}) {
+    EXPECT_LT(w->x, 1e-6);
+    EXPECT_LT(w->sigma, 1e-6);
+  }
+  // The forward filter alone (forward_filter) runs the same kernels.
+  const SmootherResult fo = forward_filter(e, p, opt);
+  ASSERT_TRUE(fo.ok);
+  Worst f2;
+  f2.add(fo.forward, ref.forward);
+  EXPECT_LT(f2.x, 1e-9);
+  EXPECT_LT(f2.sigma, 1e-9);
 }
 
 }  // namespace
