@@ -36,10 +36,11 @@ constexpr int N = kStateCount;
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// Hot 13 x 13 kernels get an AVX2 clone next to the portable one (chosen at load time). "avx2"
-// does not imply FMA, so both clones round every product and sum alike: identical results.
+// Hot 13 x 13 kernels get AVX-512 and AVX2 + FMA clones next to the portable one (chosen at load
+// time). The clones contract a * b + c into FMAs where the portable one rounds twice: results agree
+// to rounding, not bit for bit (test FiltersAndSmootherMatchDenseReference bounds the difference).
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define TROLLEY_HOT __attribute__((target_clones("avx2", "default")))
+#define TROLLEY_HOT __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
 #else
 #define TROLLEY_HOT
 #endif
@@ -47,6 +48,9 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // ---- the reduced covariance ----------------------------------------------------------------------
 
 constexpr int NR = N - 1;  // coupled states: all but the gauge (reduced indices 0..12)
+// Column stride of the reduced covariance: 13 rounded up to whole 4-double (AVX2) vectors. The
+// padding rows 13..15 are zero and stay zero (every kernel adds multiples of zero to them).
+constexpr int NS = 16;
 // Reduced index of each full state (-1: the gauge) and back.
 constexpr int kRed[N] = {0, 1, 2, 3, 4, 5, 6, 7, 8, -1, 9, 10, 11, 12};
 constexpr int kFull[NR] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 10, 11, 12, 13};
@@ -55,12 +59,12 @@ constexpr int red(State s) { return kRed[s]; }
 // Covariance of the 14 states: dense 13 x 13 block (column-major) of the coupled states and the
 // gauge variance; the gauge's covariances with the others are zero by construction.
 struct Cov {
-  alignas(64) double m[NR * NR];
+  alignas(64) double m[NR * NS];
   double gauge;
-  double& operator()(int r, int c) { return m[c * NR + r]; }
-  double operator()(int r, int c) const { return m[c * NR + r]; }
-  double* col(int c) { return m + c * NR; }
-  const double* col(int c) const { return m + c * NR; }
+  double& operator()(int r, int c) { return m[c * NS + r]; }
+  double operator()(int r, int c) const { return m[c * NS + r]; }
+  double* col(int c) { return m + c * NS; }
+  const double* col(int c) const { return m + c * NS; }
 };
 
 StateMatrix to_full(const Cov& P) {
@@ -247,7 +251,7 @@ TROLLEY_HOT void congruence_fixed(Cov& P, const double* __restrict v) {
     const double* __restrict src = P.col(kPattern.col[e]);
     const double ve = v[e];
 #pragma GCC ivdep
-    for (int i = 0; i < NR; ++i) dst[i] += ve * src[i];
+    for (int i = 0; i < NS; ++i) dst[i] += ve * src[i];
   }
 }
 void congruence(Cov& P, const Sparse& M) {
@@ -264,7 +268,7 @@ template <int c>
 #pragma GCC unroll 6
   for (int a = 0; a < n; ++a)
 #pragma GCC unroll 6
-    for (int b = 0; b < n; ++b) P.m[kGammaRow[c][a] + NR * kGammaRow[c][b]] += q * G.v[c][a] * G.v[c][b];
+    for (int b = 0; b < n; ++b) P.m[kGammaRow[c][a] + NS * kGammaRow[c][b]] += q * G.v[c][a] * G.v[c][b];
 }
 void add_process_noise(Cov& P, const SparseGamma& G) {
   add_gamma_column<0>(P, G);
@@ -277,7 +281,7 @@ void add_process_noise(Cov& P, const SparseGamma& G) {
   add_gamma_column<7>(P, G);
 }
 
-void symmetrise(Cov& P) {  // (5.30)-(5.31), in place
+TROLLEY_HOT void symmetrise(Cov& P) {  // (5.30)-(5.31), in place
 #pragma GCC unroll 13
   for (int j = 0; j < NR; ++j)
 #pragma GCC unroll 13
@@ -329,12 +333,12 @@ double wrap_pi(double a) {
 // triangle is restored by mirror_upper at the end of the epoch's update, before anything reads
 // whole rows or columns again.
 inline double upper(const Cov& P, int i, int j) { return i <= j ? P(i, j) : P(j, i); }
-inline void mirror_upper(Cov& P) {
+TROLLEY_HOT void mirror_upper(Cov& P) {
   double* __restrict m = P.m;
 #pragma GCC unroll 13
   for (int j = 0; j < NR; ++j)
 #pragma GCC unroll 13
-    for (int i = 0; i < j; ++i) m[i * NR + j] = m[j * NR + i];
+    for (int i = 0; i < j; ++i) m[i * NS + j] = m[j * NS + i];
 }
 
 // Joseph form (5.29) for one scalar observation with sparse row h on the coupled states (reduced
@@ -346,28 +350,39 @@ inline void mirror_upper(Cov& P) {
 // holds by construction). Reads only the upper triangle of P; the whole columns are evaluated
 // (straight vector loops), their lower parts are meaningless until the mirror. O(n^2), no
 // temporaries. The gauge is untouched (its u and K entries are zero).
+template <int j0, int j1, int rows>
+[[gnu::always_inline]] inline void joseph_columns(Cov& P, const double* __restrict u, const double* __restrict K,
+                                                  const double* __restrict w, double r) {
+#pragma GCC unroll 4
+  for (int j = j0; j < j1; ++j) {
+    double* __restrict c = P.col(j);
+    const double uj = u[j], kj = K[j];
+#pragma GCC ivdep
+    for (int i = 0; i < rows; ++i) c[i] = c[i] - K[i] * uj - w[i] * kj + r * K[i] * kj;
+  }
+}
 TROLLEY_HOT void joseph_scalar(StateVector& x, Cov& P, const int* idx, const double* h, int nh, double innov, double r,
                                double s) {
-  alignas(64) double u[NR], K[NR], w[NR];
-  for (int i = 0; i < NR; ++i) u[i] = 0.0;
+  alignas(64) double u[NS], K[NS], w[NS];
+  for (int i = 0; i < NS; ++i) u[i] = 0.0;
   for (int j = 0; j < nh; ++j) {  // u = P h: column idx down to the diagonal, then row idx
     const int c = idx[j];
     const double* __restrict pc = P.col(c);
     const double hj = h[j];
     for (int i = 0; i <= c; ++i) u[i] += hj * pc[i];
-    for (int i = c + 1; i < NR; ++i) u[i] += hj * P.m[i * NR + c];
+    for (int i = c + 1; i < NR; ++i) u[i] += hj * P.m[i * NS + c];
   }
   double hu = 0.0;
   for (int j = 0; j < nh; ++j) hu += h[j] * u[idx[j]];
-  for (int i = 0; i < NR; ++i) K[i] = u[i] / s;
+  for (int i = 0; i < NS; ++i) K[i] = u[i] / s;
   double* __restrict xd = x.data();
   for (int i = 0; i < NR; ++i) xd[kFull[i]] += K[i] * innov;
-  for (int i = 0; i < NR; ++i) w[i] = u[i] - K[i] * hu;
-  for (int j = 0; j < NR; ++j) {
-    double* __restrict c = P.col(j);
-    const double uj = u[j], kj = K[j];
-    for (int i = 0; i < NR; ++i) c[i] = c[i] - K[i] * uj - w[i] * kj + r * K[i] * kj;
-  }
+  for (int i = 0; i < NS; ++i) w[i] = u[i] - K[i] * hu;
+  // Upper triangle only, in whole vectors: column j down to row j rounded up to a multiple of 4.
+  joseph_columns<0, 4, 4>(P, u, K, w, r);
+  joseph_columns<4, 8, 8>(P, u, K, w, r);
+  joseph_columns<8, 12, 12>(P, u, K, w, r);
+  joseph_columns<12, 13, 16>(P, u, K, w, r);
 }
 
 // The same for the gauge observation (5.69), h = 1 on the gauge alone: only the scalar changes.
@@ -612,16 +627,16 @@ void predict_backward(StateVector& x, Cov& P, double dt, const AbsoluteModelPara
 
 // Cholesky A = L L^T of a symmetric positive definite NR x NR matrix (lower triangle of L in a
 // plain array, row-major) -- small loops beat the generic blocked paths at this size.
-bool cholesky_reduced(const double* A, double L[NR][NR]) {
+[[gnu::always_inline]] inline bool cholesky_reduced(const double* A, double L[NR][NR]) {
   for (int j = 0; j < NR; ++j) {
-    double d = A[j * NR + j];
+    double d = A[j * NS + j];
     for (int k = 0; k < j; ++k) d -= L[j][k] * L[j][k];
     if (!(d > 0.0)) return false;
     const double ljj = std::sqrt(d);
     L[j][j] = ljj;
     const double inv = 1.0 / ljj;
     for (int i = j + 1; i < NR; ++i) {
-      double a = A[j * NR + i];
+      double a = A[j * NS + i];
       for (int k = 0; k < j; ++k) a -= L[i][k] * L[j][k];
       L[i][j] = a * inv;
     }
@@ -629,7 +644,7 @@ bool cholesky_reduced(const double* A, double L[NR][NR]) {
   return true;
 }
 // Solves L y = b in place.
-void forward_subst(const double L[NR][NR], double* b) {
+[[gnu::always_inline]] inline void forward_subst(const double L[NR][NR], double* b) {
   for (int i = 0; i < NR; ++i) {
     double a = b[i];
     for (int k = 0; k < i; ++k) a -= L[i][k] * b[k];
@@ -637,7 +652,7 @@ void forward_subst(const double L[NR][NR], double* b) {
   }
 }
 // Solves L^T y = b in place.
-void backward_subst(const double L[NR][NR], double* b) {
+[[gnu::always_inline]] inline void backward_subst(const double L[NR][NR], double* b) {
   for (int i = NR - 1; i >= 0; --i) {
     double a = b[i];
     for (int k = i + 1; k < NR; ++k) a -= L[k][i] * b[k];
@@ -664,7 +679,7 @@ void hold(StateMatrix& P, const AbsoluteModelParams& p) {
 
 Cov prior(const StateSigma& s, const AbsoluteModelParams& p) {
   Cov P;
-  std::fill(P.m, P.m + NR * NR, 0.0);
+  std::fill(P.m, P.m + NR * NS, 0.0);
   for (int i = 0; i < NR; ++i) P(i, i) = s(kFull[i]) * s(kFull[i]);
   P.gauge = s(kGauge) * s(kGauge);
   hold(P, p);
@@ -967,10 +982,10 @@ namespace {
 // Returns false when A is not positive definite (then nothing is written).
 TROLLEY_HOT bool combine(const StateVector& x, const Cov& P, const StateVector& xb, const Cov& Pb, const AbsoluteModelParams& p,
              double* __restrict xs, double* __restrict ss, StateMatrix* Ps) {
-  alignas(64) double A[NR * NR];
-  for (int i = 0; i < NR * NR; ++i) A[i] = P.m[i] + Pb.m[i];
-  if (p.fix_odometer_scale) A[red(kOdometerScale) * (NR + 1)] = 1.0;  // unmask
-  if (p.fix_gradient_offset) A[red(kGradientOffset) * (NR + 1)] = 1.0;
+  alignas(64) double A[NR * NS];
+  for (int i = 0; i < NR * NS; ++i) A[i] = P.m[i] + Pb.m[i];
+  if (p.fix_odometer_scale) A[red(kOdometerScale) * (NS + 1)] = 1.0;  // unmask
+  if (p.fix_gradient_offset) A[red(kGradientOffset) * (NS + 1)] = 1.0;
   const double Ag = P.gauge + Pb.gauge;
   alignas(64) double Lc[NR][NR];
   if (!cholesky_reduced(A, Lc) || !(Ag > 0.0)) return false;
@@ -993,18 +1008,18 @@ TROLLEY_HOT bool combine(const StateVector& x, const Cov& P, const StateVector& 
   }
   xs[kGauge] = x(kGauge) + P.gauge * yg;
   // W = L^-1 P row by row (row i of W = column i of the column-by-column solve), sq = diag(W^T W).
-  alignas(64) double W[NR][NR], sq[NR];
-  for (int c = 0; c < NR; ++c) sq[c] = 0.0;
+  alignas(64) double W[NR][NS], sq[NS];
+  for (int c = 0; c < NS; ++c) sq[c] = 0.0;
   for (int i = 0; i < NR; ++i) {
-    alignas(64) double acc[NR];
+    alignas(64) double acc[NS];
     const double* __restrict pi = P.col(i);
-    for (int c = 0; c < NR; ++c) acc[c] = pi[c];
+    for (int c = 0; c < NS; ++c) acc[c] = pi[c];
     for (int k = 0; k < i; ++k) {
       const double l = Lc[i][k];
-      for (int c = 0; c < NR; ++c) acc[c] -= l * W[k][c];
+      for (int c = 0; c < NS; ++c) acc[c] -= l * W[k][c];
     }
     const double dii = Lc[i][i];
-    for (int c = 0; c < NR; ++c) {
+    for (int c = 0; c < NS; ++c) {
       W[i][c] = acc[c] / dii;
       sq[c] += W[i][c] * W[i][c];
     }
