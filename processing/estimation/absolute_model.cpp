@@ -625,41 +625,6 @@ void predict_backward(StateVector& x, Cov& P, double dt, const AbsoluteModelPara
   symmetrise(P);
 }
 
-// Cholesky A = L L^T of a symmetric positive definite NR x NR matrix (lower triangle of L in a
-// plain array, row-major) -- small loops beat the generic blocked paths at this size.
-[[gnu::always_inline]] inline bool cholesky_reduced(const double* A, double L[NR][NR]) {
-  for (int j = 0; j < NR; ++j) {
-    double d = A[j * NS + j];
-    for (int k = 0; k < j; ++k) d -= L[j][k] * L[j][k];
-    if (!(d > 0.0)) return false;
-    const double ljj = std::sqrt(d);
-    L[j][j] = ljj;
-    const double inv = 1.0 / ljj;
-    for (int i = j + 1; i < NR; ++i) {
-      double a = A[j * NS + i];
-      for (int k = 0; k < j; ++k) a -= L[i][k] * L[j][k];
-      L[i][j] = a * inv;
-    }
-  }
-  return true;
-}
-// Solves L y = b in place.
-[[gnu::always_inline]] inline void forward_subst(const double L[NR][NR], double* b) {
-  for (int i = 0; i < NR; ++i) {
-    double a = b[i];
-    for (int k = 0; k < i; ++k) a -= L[i][k] * b[k];
-    b[i] = a / L[i][i];
-  }
-}
-// Solves L^T y = b in place.
-[[gnu::always_inline]] inline void backward_subst(const double L[NR][NR], double* b) {
-  for (int i = NR - 1; i >= 0; --i) {
-    double a = b[i];
-    for (int k = i + 1; k < NR; ++k) a -= L[k][i] * b[k];
-    b[i] = a / L[i][i];
-  }
-}
-
 // Sets the rows / columns of held states to zero.
 void hold(Cov& P, const AbsoluteModelParams& p) {
   for (int i : {red(kOdometerScale), red(kGradientOffset)}) {
@@ -977,56 +942,89 @@ namespace {
 
 // Two-filter combination (5.41)-(5.42) of the forward a-posteriori estimate (x, P) with the
 // backward prediction (xb, Pb) at one epoch: with A = P + Pb = L L^T,
-//   x_s = x + P A^-1 (xb - x),  P_s = P - W^T W,  W = L^-1 P,
-// the gauge separately (its A is a scalar). Writes x_s, sigma_s and, when Ps, the covariance.
+//   x_s = x + P A^-1 d = x + W^T z,  P_s = P - W^T W,  W = L^-1 P,  z = L^-1 d,  d = xb - x,
+// the gauge separately (its A is a scalar). z rides along as column 13 of W (the first padding
+// column), so one triangular solve gives both. Without sigma (ss == nullptr, Ps == nullptr) W is
+// skipped: x_s = x + P (L^-T z). Writes x_s, sigma_s when ss and the covariance when Ps.
 // Returns false when A is not positive definite (then nothing is written).
 TROLLEY_HOT bool combine(const StateVector& x, const Cov& P, const StateVector& xb, const Cov& Pb, const AbsoluteModelParams& p,
              double* __restrict xs, double* __restrict ss, StateMatrix* Ps) {
+  // Cholesky, right-looking on whole columns: column j of A becomes column j of L (rows >= j;
+  // the rows above are left over and never read).
   alignas(64) double A[NR * NS];
   for (int i = 0; i < NR * NS; ++i) A[i] = P.m[i] + Pb.m[i];
   if (p.fix_odometer_scale) A[red(kOdometerScale) * (NS + 1)] = 1.0;  // unmask
   if (p.fix_gradient_offset) A[red(kGradientOffset) * (NS + 1)] = 1.0;
   const double Ag = P.gauge + Pb.gauge;
-  alignas(64) double Lc[NR][NR];
-  if (!cholesky_reduced(A, Lc) || !(Ag > 0.0)) return false;
+  if (!(Ag > 0.0)) return false;
+  for (int j = 0; j < NR; ++j) {
+    double* __restrict cj = A + j * NS;
+    const double djj = cj[j];
+    if (!(djj > 0.0)) return false;
+    const double inv = 1.0 / std::sqrt(djj);
+    alignas(64) double lj[NS];
+    for (int i = 0; i < NS; ++i) lj[i] = cj[i] = cj[i] * inv;
+    for (int c = j + 1; c < NR; ++c) {
+      double* __restrict cc = A + c * NS;
+      const double l = lj[c];
+#pragma GCC ivdep
+      for (int i = 0; i < NS; ++i) cc[i] -= l * lj[i];
+    }
+  }
+  auto Lij = [&](int i, int j) { return A[j * NS + i]; };  // i >= j
   const double lg = std::sqrt(Ag);
   StateVector d = xb - x;
   d(kAzimuth) = wrap_pi(d(kAzimuth));
   if (p.fix_odometer_scale) d(kOdometerScale) = 0.0;
   if (p.fix_gradient_offset) d(kGradientOffset) = 0.0;
-  double y[NR];
-  for (int i = 0; i < NR; ++i) y[i] = d(kFull[i]);
-  forward_subst(Lc, y);
-  backward_subst(Lc, y);  // y = A^-1 d
-  double yg = d(kGauge) / lg;
-  yg = yg / lg;
-  for (int i = 0; i < NR; ++i) {  // P symmetric: row i of P is its column i
-    const double* __restrict pi = P.col(i);
-    double a = x(kFull[i]);
-    for (int j = 0; j < NR; ++j) a += pi[j] * y[j];
-    xs[kFull[i]] = a;
-  }
+  const double yg = d(kGauge) / lg / lg;
   xs[kGauge] = x(kGauge) + P.gauge * yg;
-  // W = L^-1 P row by row (row i of W = column i of the column-by-column solve), sq = diag(W^T W).
-  alignas(64) double W[NR][NS], sq[NS];
-  for (int c = 0; c < NS; ++c) sq[c] = 0.0;
+  if (!ss && !Ps) {
+    double y[NR];
+    for (int i = 0; i < NR; ++i) {  // L z = d
+      double a = d(kFull[i]);
+      for (int k = 0; k < i; ++k) a -= Lij(i, k) * y[k];
+      y[i] = a / Lij(i, i);
+    }
+    for (int i = NR - 1; i >= 0; --i) {  // L^T y = z
+      double a = y[i];
+      for (int k = i + 1; k < NR; ++k) a -= Lij(k, i) * y[k];
+      y[i] = a / Lij(i, i);
+    }
+    alignas(64) double acc[NS] = {};
+    for (int j = 0; j < NR; ++j) {  // P y, column by column
+      const double* __restrict pj = P.col(j);
+      for (int i = 0; i < NS; ++i) acc[i] += pj[i] * y[j];
+    }
+    for (int i = 0; i < NR; ++i) xs[kFull[i]] = x(kFull[i]) + acc[i];
+    return true;
+  }
+  // [W | z] = L^-1 [P | d] row by row (P symmetric: row i of P is its column i), sq = diag(W^T W).
+  alignas(64) double W[NR][NS], sq[NS], dx[NS];
+  for (int c = 0; c < NS; ++c) sq[c] = dx[c] = 0.0;
   for (int i = 0; i < NR; ++i) {
     alignas(64) double acc[NS];
     const double* __restrict pi = P.col(i);
     for (int c = 0; c < NS; ++c) acc[c] = pi[c];
+    acc[NR] = d(kFull[i]);
     for (int k = 0; k < i; ++k) {
-      const double l = Lc[i][k];
+      const double l = Lij(i, k);
       for (int c = 0; c < NS; ++c) acc[c] -= l * W[k][c];
     }
-    const double dii = Lc[i][i];
-    for (int c = 0; c < NS; ++c) {
-      W[i][c] = acc[c] / dii;
-      sq[c] += W[i][c] * W[i][c];
-    }
+    const double inv = 1.0 / Lij(i, i);
+    for (int c = 0; c < NS; ++c) W[i][c] = acc[c] * inv;
+    for (int c = 0; c < NS; ++c) sq[c] += W[i][c] * W[i][c];
   }
-  for (int c = 0; c < NR; ++c) ss[kFull[c]] = std::sqrt(std::max(P(c, c) - sq[c], 0.0));
+  for (int i = 0; i < NR; ++i) {  // W^T z
+    const double zi = W[i][NR];
+    for (int c = 0; c < NS; ++c) dx[c] += W[i][c] * zi;
+  }
+  for (int c = 0; c < NR; ++c) xs[kFull[c]] = x(kFull[c]) + dx[c];
   const double wg = P.gauge / lg;
-  ss[kGauge] = std::sqrt(std::max(P.gauge - wg * wg, 0.0));
+  if (ss) {
+    for (int c = 0; c < NR; ++c) ss[kFull[c]] = std::sqrt(std::max(P(c, c) - sq[c], 0.0));
+    ss[kGauge] = std::sqrt(std::max(P.gauge - wg * wg, 0.0));
+  }
   if (Ps) {
     Ps->setZero();
     for (int a = 0; a < NR; ++a)
