@@ -694,11 +694,11 @@ void advise_huge_pages([[maybe_unused]] void* data, [[maybe_unused]] std::size_t
 #endif
 }
 
-void allocate(Estimates& est, std::size_t n) {
+void allocate(Estimates& est, std::size_t n, bool with_sigma = true) {
   est.x.resize(N, static_cast<Eigen::Index>(n));  // not value-initialised: every column is written
-  est.sigma.resize(N, static_cast<Eigen::Index>(n));
+  est.sigma.resize(N, with_sigma ? static_cast<Eigen::Index>(n) : 0);
   advise_huge_pages(est.x.data(), sizeof(double) * N * n);
-  advise_huge_pages(est.sigma.data(), sizeof(double) * N * n);
+  advise_huge_pages(est.sigma.data(), sizeof(double) * static_cast<std::size_t>(est.sigma.size()));
 }
 
 void compute_gaps(std::span<const EpochObservations> e, SmootherResult& r) {
@@ -942,10 +942,11 @@ namespace {
 
 // Two-filter combination (5.41)-(5.42) of the forward a-posteriori estimate (x, P) with the
 // backward prediction (xb, Pb) at one epoch: with A = P + Pb = L L^T,
-//   x_s = x + P A^-1 d = x + W^T z,  P_s = P - W^T W,  W = L^-1 P,  z = L^-1 d,  d = xb - x,
-// the gauge separately (its A is a scalar). z rides along as column 13 of W (the first padding
-// column), so one triangular solve gives both. Without sigma (ss == nullptr, Ps == nullptr) W is
-// skipped: x_s = x + P (L^-T z). Writes x_s, sigma_s when ss and the covariance when Ps.
+//   x_s = x + P A^-1 d (two substitutions, then P y),  P_s = P - W^T W,  W = L^-1 P,  d = xb - x,
+// the gauge separately (its A is a scalar). x_s = x + W^T (L^-1 d) would save the second
+// substitution and P y, but then x_s would depend on whether sigma is wanted; this way it does
+// not (SmootherOptions::smoothed_sigma). W is computed only when ss or Ps is given (its sigma /
+// covariance are written there). Writes x_s always.
 // Returns false when A is not positive definite (then nothing is written).
 TROLLEY_HOT bool combine(const StateVector& x, const Cov& P, const StateVector& xb, const Cov& Pb, const AbsoluteModelParams& p,
              double* __restrict xs, double* __restrict ss, StateMatrix* Ps) {
@@ -979,34 +980,31 @@ TROLLEY_HOT bool combine(const StateVector& x, const Cov& P, const StateVector& 
   if (p.fix_gradient_offset) d(kGradientOffset) = 0.0;
   const double yg = d(kGauge) / lg / lg;
   xs[kGauge] = x(kGauge) + P.gauge * yg;
-  if (!ss && !Ps) {
-    double y[NR];
-    for (int i = 0; i < NR; ++i) {  // L z = d
-      double a = d(kFull[i]);
-      for (int k = 0; k < i; ++k) a -= Lij(i, k) * y[k];
-      y[i] = a / Lij(i, i);
-    }
-    for (int i = NR - 1; i >= 0; --i) {  // L^T y = z
-      double a = y[i];
-      for (int k = i + 1; k < NR; ++k) a -= Lij(k, i) * y[k];
-      y[i] = a / Lij(i, i);
-    }
-    alignas(64) double acc[NS] = {};
-    for (int j = 0; j < NR; ++j) {  // P y, column by column
-      const double* __restrict pj = P.col(j);
-      for (int i = 0; i < NS; ++i) acc[i] += pj[i] * y[j];
-    }
-    for (int i = 0; i < NR; ++i) xs[kFull[i]] = x(kFull[i]) + acc[i];
-    return true;
+  double y[NR];
+  for (int i = 0; i < NR; ++i) {  // L z = d
+    double a = d(kFull[i]);
+    for (int k = 0; k < i; ++k) a -= Lij(i, k) * y[k];
+    y[i] = a / Lij(i, i);
   }
-  // [W | z] = L^-1 [P | d] row by row (P symmetric: row i of P is its column i), sq = diag(W^T W).
-  alignas(64) double W[NR][NS], sq[NS], dx[NS];
-  for (int c = 0; c < NS; ++c) sq[c] = dx[c] = 0.0;
+  for (int i = NR - 1; i >= 0; --i) {  // L^T y = z
+    double a = y[i];
+    for (int k = i + 1; k < NR; ++k) a -= Lij(k, i) * y[k];
+    y[i] = a / Lij(i, i);
+  }
+  alignas(64) double dx[NS] = {};
+  for (int j = 0; j < NR; ++j) {  // P y, column by column
+    const double* __restrict pj = P.col(j);
+    for (int i = 0; i < NS; ++i) dx[i] += pj[i] * y[j];
+  }
+  for (int i = 0; i < NR; ++i) xs[kFull[i]] = x(kFull[i]) + dx[i];
+  if (!ss && !Ps) return true;
+  // W = L^-1 P row by row (P symmetric: row i of P is its column i), sq = diag(W^T W).
+  alignas(64) double W[NR][NS], sq[NS];
+  for (int c = 0; c < NS; ++c) sq[c] = 0.0;
   for (int i = 0; i < NR; ++i) {
     alignas(64) double acc[NS];
     const double* __restrict pi = P.col(i);
     for (int c = 0; c < NS; ++c) acc[c] = pi[c];
-    acc[NR] = d(kFull[i]);
     for (int k = 0; k < i; ++k) {
       const double l = Lij(i, k);
       for (int c = 0; c < NS; ++c) acc[c] -= l * W[k][c];
@@ -1015,11 +1013,6 @@ TROLLEY_HOT bool combine(const StateVector& x, const Cov& P, const StateVector& 
     for (int c = 0; c < NS; ++c) W[i][c] = acc[c] * inv;
     for (int c = 0; c < NS; ++c) sq[c] += W[i][c] * W[i][c];
   }
-  for (int i = 0; i < NR; ++i) {  // W^T z
-    const double zi = W[i][NR];
-    for (int c = 0; c < NS; ++c) dx[c] += W[i][c] * zi;
-  }
-  for (int c = 0; c < NR; ++c) xs[kFull[c]] = x(kFull[c]) + dx[c];
   const double wg = P.gauge / lg;
   if (ss) {
     for (int c = 0; c < NR; ++c) ss[kFull[c]] = std::sqrt(std::max(P(c, c) - sq[c], 0.0));
@@ -1047,7 +1040,7 @@ SmootherResult smooth(std::span<const EpochObservations> e, const AbsoluteModelP
   const Runner R{e, p, opt, odometer_origin(e)};
   if (opt.keep_forward) allocate(res.forward, n);
   if (opt.keep_backward) allocate(res.backward, n);
-  allocate(res.smoothed, n);
+  allocate(res.smoothed, n, opt.smoothed_sigma);
   if (opt.store_covariance) res.smoothed_covariance.resize(n);
   const bool rts = opt.kind == SmootherKind::Rts;
 
@@ -1099,10 +1092,11 @@ SmootherResult smooth(std::span<const EpochObservations> e, const AbsoluteModelP
     if (k % kBlock == 0) recompute_block(R, checkpoints[k / kBlock], k / kBlock, bx.get(), bP.get());
     const std::size_t kb = k % kBlock;
     StateMatrix* Ps = opt.store_covariance ? &res.smoothed_covariance[k] : nullptr;
-    if (!combine(x, P, bx[kb], bP[kb], p, res.smoothed.x.col(kk).data(), res.smoothed.sigma.col(kk).data(), Ps)) {
+    double* ss = opt.smoothed_sigma ? res.smoothed.sigma.col(kk).data() : nullptr;
+    if (!combine(x, P, bx[kb], bP[kb], p, res.smoothed.x.col(kk).data(), ss, Ps)) {
       // cannot happen for PD covariances; keep the forward estimate
       res.smoothed.x.col(kk) = x;
-      write_sigma(P, res.smoothed.sigma.col(kk).data());
+      if (ss) write_sigma(P, ss);
       if (Ps) *Ps = to_full(P);
     }
   }
@@ -1113,7 +1107,7 @@ SmootherResult smooth(std::span<const EpochObservations> e, const AbsoluteModelP
     StateVector xs = fx_post[n - 1];
     StateMatrix Pss = fP_post[n - 1];
     res.smoothed.x.col(static_cast<Eigen::Index>(n - 1)) = xs;
-    res.smoothed.sigma.col(static_cast<Eigen::Index>(n - 1)) = sigma_of(Pss);
+    if (opt.smoothed_sigma) res.smoothed.sigma.col(static_cast<Eigen::Index>(n - 1)) = sigma_of(Pss);
     if (opt.store_covariance) res.smoothed_covariance[n - 1] = Pss;
     for (std::size_t k = n - 1; k-- > 0;) {
       StateMatrix Pp = fP_pred[k + 1];
@@ -1131,7 +1125,7 @@ SmootherResult smooth(std::span<const EpochObservations> e, const AbsoluteModelP
       symmetrise(Pss);
       hold(Pss, p);
       res.smoothed.x.col(static_cast<Eigen::Index>(k)) = xs;
-      res.smoothed.sigma.col(static_cast<Eigen::Index>(k)) = sigma_of(Pss);
+      if (opt.smoothed_sigma) res.smoothed.sigma.col(static_cast<Eigen::Index>(k)) = sigma_of(Pss);
       if (opt.store_covariance) res.smoothed_covariance[k] = Pss;
     }
   }

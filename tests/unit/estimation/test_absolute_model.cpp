@@ -880,5 +880,37 @@ TEST(AbsoluteModel, FiltersAndSmootherMatchDenseReference) {
   EXPECT_LT(f2.sigma, 1e-9);
 }
 
+// SmootherOptions::smoothed_sigma = false: no smoothed sigma (0 columns), the same smoothed x bit
+// for bit, the same counts; for both smoothers and with a reference.
+TEST(AbsoluteModel, SmoothedSigmaOptionLeavesTheStatesUnchanged) {
+  const SyntheticTrack track(200.0);
+  const SimNoise nz;
+  std::vector<TruthEpoch> truth;
+  const auto e = with_curvature(test::simulate(track, test::uniform_times(60.0, 0.05), 20, nz, truth), truth);
+  const AbsoluteModelParams p = test::params_for(nz);
+  const SmootherResult first = smooth(e, p);
+  ASSERT_TRUE(first.ok) << first.error;
+  std::vector<StateVector> ref(e.size());
+  for (std::size_t k = 0; k < e.size(); ++k) ref[k] = first.smoothed.x.col(static_cast<Eigen::Index>(k));
+  for (const SmootherKind kind : {SmootherKind::TwoFilter, SmootherKind::Rts})
+    for (const bool with_ref : {false, true}) {
+      SmootherOptions with;
+      with.kind = kind;
+      if (with_ref) with.reference = ref;
+      SmootherOptions without = with;
+      without.smoothed_sigma = false;
+      const SmootherResult a = smooth(e, p, with), b = smooth(e, p, without);
+      ASSERT_TRUE(a.ok && b.ok);
+      EXPECT_EQ(a.smoothed.sigma.cols(), static_cast<Eigen::Index>(e.size()));
+      EXPECT_GT(a.smoothed.sigma.minCoeff(), 0.0);
+      EXPECT_EQ(b.smoothed.sigma.cols(), 0);
+      ASSERT_EQ(b.smoothed.x.cols(), a.smoothed.x.cols());
+      EXPECT_TRUE((a.smoothed.x.array() == b.smoothed.x.array()).all()) << "kind " << static_cast<int>(kind) << " reference " << with_ref;
+      EXPECT_TRUE((a.forward.x.array() == b.forward.x.array()).all());
+      EXPECT_EQ(a.forward_stats.total_rejected(), b.forward_stats.total_rejected());
+      EXPECT_EQ(a.backward_stats.total_rejected(), b.backward_stats.total_rejected());
+    }
+}
+
 }  // namespace
 }  // namespace trolley::estimation
