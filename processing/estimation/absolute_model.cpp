@@ -941,38 +941,48 @@ SmootherResult forward_filter(std::span<const EpochObservations> e, const Absolu
 namespace {
 
 // Two-filter combination (5.41)-(5.42) of the forward a-posteriori estimate (x, P) with the
-// backward prediction (xb, Pb) at one epoch: with A = P + Pb = L L^T,
-//   x_s = x + P A^-1 d (two substitutions, then P y),  P_s = P - W^T W,  W = L^-1 P,  d = xb - x,
-// the gauge separately (its A is a scalar). x_s = x + W^T (L^-1 d) would save the second
-// substitution and P y, but then x_s would depend on whether sigma is wanted; this way it does
-// not (SmootherOptions::smoothed_sigma). W is computed only when ss or Ps is given (its sigma /
-// covariance are written there). Writes x_s always.
-// Returns false when A is not positive definite (then nothing is written).
+// backward prediction (xb, Pb) at one epoch: with A = P + Pb = L D L^T (L unit lower triangular,
+// D diagonal; no square roots, no divisions in the solves),
+//   x_s = x + P y,  y = A^-1 d = L^-T D^-1 L^-1 d,  d = xb - x,
+//   P_s = P - W^T D^-1 W,  W = L^-1 P,
+// the gauge separately (its A is a scalar). x_s = x + W^T D^-1 (L^-1 d) would save a solve, but
+// x_s would then depend on whether sigma is wanted; this way it does not
+// (SmootherOptions::smoothed_sigma). W is computed only when ss or Ps is given (the sigma /
+// covariance are written there). Writes x_s always. Returns false when A is not positive
+// definite (then nothing is written). Small fixed-size loops: at 13 x 13 the kernel is bound by
+// the latency of its chain of pivots, which L D L^T shortens by the square root.
 TROLLEY_HOT bool combine(const StateVector& x, const Cov& P, const StateVector& xb, const Cov& Pb, const AbsoluteModelParams& p,
              double* __restrict xs, double* __restrict ss, StateMatrix* Ps) {
-  // Cholesky, right-looking on whole columns: column j of A becomes column j of L (rows >= j;
-  // the rows above are left over and never read).
   alignas(64) double A[NR * NS];
   for (int i = 0; i < NR * NS; ++i) A[i] = P.m[i] + Pb.m[i];
   if (p.fix_odometer_scale) A[red(kOdometerScale) * (NS + 1)] = 1.0;  // unmask
   if (p.fix_gradient_offset) A[red(kGradientOffset) * (NS + 1)] = 1.0;
   const double Ag = P.gauge + Pb.gauge;
   if (!(Ag > 0.0)) return false;
+  // L D L^T, right-looking on whole columns: Lc[j] = column j of L below the diagonal (zero
+  // elsewhere), Lr[i] = row i of L left of the diagonal (zero elsewhere), invd = D^-1.
+  alignas(64) double Lc[NR][NS], Lr[NR][NS], invd[NS];
+  for (int i = 0; i < NR; ++i)
+    for (int c = 0; c < NS; ++c) Lr[i][c] = 0.0;
   for (int j = 0; j < NR; ++j) {
-    double* __restrict cj = A + j * NS;
+    const double* __restrict cj = A + j * NS;
     const double djj = cj[j];
     if (!(djj > 0.0)) return false;
-    const double inv = 1.0 / std::sqrt(djj);
-    alignas(64) double lj[NS];
-    for (int i = 0; i < NS; ++i) lj[i] = cj[i] = cj[i] * inv;
+    const double inv = 1.0 / djj;
+    invd[j] = inv;
+    alignas(64) double uj[NS];  // column j of L D below the diagonal
+    for (int i = 0; i < NS; ++i) {
+      uj[i] = i > j ? cj[i] : 0.0;
+      Lc[j][i] = uj[i] * inv;
+    }
     for (int c = j + 1; c < NR; ++c) {
       double* __restrict cc = A + c * NS;
-      const double l = lj[c];
+      const double l = Lc[j][c];
+      Lr[c][j] = l;
 #pragma GCC ivdep
-      for (int i = 0; i < NS; ++i) cc[i] -= l * lj[i];
+      for (int i = 0; i < NS; ++i) cc[i] -= l * uj[i];
     }
   }
-  auto Lij = [&](int i, int j) { return A[j * NS + i]; };  // i >= j
   const double lg = std::sqrt(Ag);
   StateVector d = xb - x;
   d(kAzimuth) = wrap_pi(d(kAzimuth));
@@ -980,16 +990,16 @@ TROLLEY_HOT bool combine(const StateVector& x, const Cov& P, const StateVector& 
   if (p.fix_gradient_offset) d(kGradientOffset) = 0.0;
   const double yg = d(kGauge) / lg / lg;
   xs[kGauge] = x(kGauge) + P.gauge * yg;
-  double y[NR];
-  for (int i = 0; i < NR; ++i) {  // L z = d
-    double a = d(kFull[i]);
-    for (int k = 0; k < i; ++k) a -= Lij(i, k) * y[k];
-    y[i] = a / Lij(i, i);
+  alignas(64) double y[NS];
+  for (int i = 0; i < NS; ++i) y[i] = i < NR ? d(kFull[i]) : 0.0;
+  for (int k = 0; k < NR; ++k) {  // L z = d, column by column
+    const double zk = y[k];
+    for (int i = 0; i < NS; ++i) y[i] -= zk * Lc[k][i];
   }
-  for (int i = NR - 1; i >= 0; --i) {  // L^T y = z
-    double a = y[i];
-    for (int k = i + 1; k < NR; ++k) a -= Lij(k, i) * y[k];
-    y[i] = a / Lij(i, i);
+  for (int i = 0; i < NS; ++i) y[i] *= invd[i < NR ? i : 0];  // D^-1 z
+  for (int k = NR - 1; k >= 0; --k) {  // L^T y = D^-1 z, column k of L^T = row k of L
+    const double yk = y[k];
+    for (int i = 0; i < NS; ++i) y[i] -= yk * Lr[k][i];
   }
   alignas(64) double dx[NS] = {};
   for (int j = 0; j < NR; ++j) {  // P y, column by column
@@ -998,7 +1008,7 @@ TROLLEY_HOT bool combine(const StateVector& x, const Cov& P, const StateVector& 
   }
   for (int i = 0; i < NR; ++i) xs[kFull[i]] = x(kFull[i]) + dx[i];
   if (!ss && !Ps) return true;
-  // W = L^-1 P row by row (P symmetric: row i of P is its column i), sq = diag(W^T W).
+  // W = L^-1 P row by row (P symmetric: row i of P is its column i), sq = diag(W^T D^-1 W).
   alignas(64) double W[NR][NS], sq[NS];
   for (int c = 0; c < NS; ++c) sq[c] = 0.0;
   for (int i = 0; i < NR; ++i) {
@@ -1006,12 +1016,14 @@ TROLLEY_HOT bool combine(const StateVector& x, const Cov& P, const StateVector& 
     const double* __restrict pi = P.col(i);
     for (int c = 0; c < NS; ++c) acc[c] = pi[c];
     for (int k = 0; k < i; ++k) {
-      const double l = Lij(i, k);
+      const double l = Lr[i][k];
       for (int c = 0; c < NS; ++c) acc[c] -= l * W[k][c];
     }
-    const double inv = 1.0 / Lij(i, i);
-    for (int c = 0; c < NS; ++c) W[i][c] = acc[c] * inv;
-    for (int c = 0; c < NS; ++c) sq[c] += W[i][c] * W[i][c];
+    const double di = invd[i];
+    for (int c = 0; c < NS; ++c) {
+      W[i][c] = acc[c];
+      sq[c] += acc[c] * acc[c] * di;
+    }
   }
   const double wg = P.gauge / lg;
   if (ss) {
@@ -1023,7 +1035,7 @@ TROLLEY_HOT bool combine(const StateVector& x, const Cov& P, const StateVector& 
     for (int a = 0; a < NR; ++a)
       for (int b = 0; b <= a; ++b) {
         double dot = 0.0;
-        for (int i = 0; i < NR; ++i) dot += W[i][a] * W[i][b];
+        for (int i = 0; i < NR; ++i) dot += W[i][a] * W[i][b] * invd[i];
         (*Ps)(kFull[a], kFull[b]) = (*Ps)(kFull[b], kFull[a]) = P(a, b) - dot;
       }
     (*Ps)(kGauge, kGauge) = P.gauge - wg * wg;
