@@ -352,18 +352,18 @@ TROLLEY_HOT void mirror_upper(Cov& P) {
 // temporaries. The gauge is untouched (its u and K entries are zero).
 template <int j0, int j1, int rows>
 [[gnu::always_inline]] inline void joseph_columns(Cov& P, const double* __restrict u, const double* __restrict K,
-                                                  const double* __restrict w, double r) {
+                                                  const double* __restrict w, const double* __restrict rK) {
 #pragma GCC unroll 4
   for (int j = j0; j < j1; ++j) {
     double* __restrict c = P.col(j);
     const double uj = u[j], kj = K[j];
 #pragma GCC ivdep
-    for (int i = 0; i < rows; ++i) c[i] = c[i] - K[i] * uj - w[i] * kj + r * K[i] * kj;
+    for (int i = 0; i < rows; ++i) c[i] = c[i] - K[i] * uj - w[i] * kj + rK[i] * kj;
   }
 }
 TROLLEY_HOT void joseph_scalar(StateVector& x, Cov& P, const int* idx, const double* h, int nh, double innov, double r,
                                double s) {
-  alignas(64) double u[NS], K[NS], w[NS];
+  alignas(64) double u[NS], K[NS], w[NS], rK[NS];
   for (int i = 0; i < NS; ++i) u[i] = 0.0;
   for (int j = 0; j < nh; ++j) {  // u = P h: column idx down to the diagonal, then row idx
     const int c = idx[j];
@@ -374,15 +374,17 @@ TROLLEY_HOT void joseph_scalar(StateVector& x, Cov& P, const int* idx, const dou
   }
   double hu = 0.0;
   for (int j = 0; j < nh; ++j) hu += h[j] * u[idx[j]];
-  for (int i = 0; i < NS; ++i) K[i] = u[i] / s;
+  const double inv_s = 1.0 / s;
+  for (int i = 0; i < NS; ++i) K[i] = u[i] * inv_s;
   double* __restrict xd = x.data();
   for (int i = 0; i < NR; ++i) xd[kFull[i]] += K[i] * innov;
   for (int i = 0; i < NS; ++i) w[i] = u[i] - K[i] * hu;
+  for (int i = 0; i < NS; ++i) rK[i] = r * K[i];
   // Upper triangle only, in whole vectors: column j down to row j rounded up to a multiple of 4.
-  joseph_columns<0, 4, 4>(P, u, K, w, r);
-  joseph_columns<4, 8, 8>(P, u, K, w, r);
-  joseph_columns<8, 12, 12>(P, u, K, w, r);
-  joseph_columns<12, 13, 16>(P, u, K, w, r);
+  joseph_columns<0, 4, 4>(P, u, K, w, rK);
+  joseph_columns<4, 8, 8>(P, u, K, w, rK);
+  joseph_columns<8, 12, 12>(P, u, K, w, rK);
+  joseph_columns<12, 13, 16>(P, u, K, w, rK);
 }
 
 // The same for the gauge observation (5.69), h = 1 on the gauge alone: only the scalar changes.
