@@ -1010,22 +1010,21 @@ TROLLEY_HOT bool combine(const StateVector& x, const Cov& P, const StateVector& 
   }
   for (int i = 0; i < NR; ++i) xs[kFull[i]] = x(kFull[i]) + dx[i];
   if (!ss && !Ps) return true;
-  // W = L^-1 P row by row (P symmetric: row i of P is its column i), sq = diag(W^T D^-1 W).
+  // W = L^-1 P (row i of P is its column i), right-looking: once row k is final it is
+  // subtracted from all rows below it (independent updates, no chain through one accumulator).
+  // sq = diag(W^T D^-1 W).
   alignas(64) double W[NR][NS], sq[NS];
+  std::memcpy(W, P.m, sizeof W);
+  for (int k = 0; k < NR; ++k)
+    for (int i = k + 1; i < NR; ++i) {
+      const double l = Lc[k][i];
+#pragma GCC ivdep
+      for (int c = 0; c < NS; ++c) W[i][c] -= l * W[k][c];
+    }
   for (int c = 0; c < NS; ++c) sq[c] = 0.0;
   for (int i = 0; i < NR; ++i) {
-    alignas(64) double acc[NS];
-    const double* __restrict pi = P.col(i);
-    for (int c = 0; c < NS; ++c) acc[c] = pi[c];
-    for (int k = 0; k < i; ++k) {
-      const double l = Lr[i][k];
-      for (int c = 0; c < NS; ++c) acc[c] -= l * W[k][c];
-    }
     const double di = invd[i];
-    for (int c = 0; c < NS; ++c) {
-      W[i][c] = acc[c];
-      sq[c] += acc[c] * acc[c] * di;
-    }
+    for (int c = 0; c < NS; ++c) sq[c] += W[i][c] * W[i][c] * di;
   }
   const double wg = P.gauge / lg;
   if (ss) {
