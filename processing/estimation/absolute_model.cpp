@@ -19,6 +19,7 @@
 #include <Eigen/Dense>
 
 #include <algorithm>
+#include <bit>
 #include <cassert>
 #include <cmath>
 #include <cstring>
@@ -417,11 +418,7 @@ Verdict gate(const Gating& g, GateState& gs, int group, double d2, int dof) {
   return Verdict::Reject;
 }
 
-int bit_index(uint8_t bit) {
-  int i = 0;
-  while (bit > 1) { bit = static_cast<uint8_t>(bit >> 1); ++i; }
-  return i;
-}
+int bit_index(uint8_t bit) { return std::countr_zero(static_cast<unsigned>(bit)); }  // bit > 0
 
 struct UpdateContext {
   const AbsoluteModelParams* p;
@@ -659,9 +656,14 @@ void unmask(StateMatrix& A, const AbsoluteModelParams& p) {
   if (p.fix_gradient_offset) A(kGradientOffset, kGradientOffset) = 1.0;
 }
 
-void write_sigma(const Cov& P, double* __restrict out) {  // sqrt of the diagonal, full order
-  for (int i = 0; i < NR; ++i) out[kFull[i]] = std::sqrt(std::max(P(i, i), 0.0));
-  out[kGauge] = std::sqrt(std::max(P.gauge, 0.0));
+// sqrt of the diagonal in full order: gathered into full order first, then one vector square root.
+TROLLEY_HOT void write_sigma(const Cov& P, double* __restrict out) {
+  alignas(64) double d[NS] = {};
+  for (int i = 0; i < kGauge; ++i) d[i] = P(i, i);
+  d[kGauge] = P.gauge;
+  for (int i = kGauge + 1; i < N; ++i) d[i] = P(i - 1, i - 1);
+  for (int i = 0; i < NS; ++i) d[i] = std::sqrt(std::max(d[i], 0.0));
+  std::memcpy(out, d, sizeof(double) * N);
 }
 StateVector sigma_of(const StateMatrix& P) { return P.diagonal().cwiseMax(0.0).cwiseSqrt(); }
 
@@ -1027,9 +1029,13 @@ TROLLEY_HOT bool combine(const StateVector& x, const Cov& P, const StateVector& 
     for (int c = 0; c < NS; ++c) sq[c] += W[i][c] * W[i][c] * di;
   }
   const double wg = P.gauge / lg;
-  if (ss) {
-    for (int c = 0; c < NR; ++c) ss[kFull[c]] = std::sqrt(std::max(P(c, c) - sq[c], 0.0));
-    ss[kGauge] = std::sqrt(std::max(P.gauge - wg * wg, 0.0));
+  if (ss) {  // gathered into full order, then one vector square root
+    alignas(64) double v[NS] = {};
+    for (int i = 0; i < kGauge; ++i) v[i] = P(i, i) - sq[i];
+    v[kGauge] = P.gauge - wg * wg;
+    for (int i = kGauge + 1; i < N; ++i) v[i] = P(i - 1, i - 1) - sq[i - 1];
+    for (int i = 0; i < NS; ++i) v[i] = std::sqrt(std::max(v[i], 0.0));
+    std::memcpy(ss, v, sizeof(double) * N);
   }
   if (Ps) {
     Ps->setZero();
