@@ -2,7 +2,8 @@
 //  1. epochs per second of forward filter + backward filter + two-filter smoother of the absolute
 //     model on one core, on synthetic observations shaped like a real run (ADC epochs at 50 Hz
 //     with odometer, cant, gauge, gradient and the wheel curvature, as processing/pipeline feeds
-//     them; a GPS epoch every second) — best of 3;
+//     them; a GPS epoch every second) — best of 3; then the same with the options that keep
+//     only the smoothed x;
 //  2. wall time and peak resident memory of `trolley-process run` on the run that
 //     `trolley-sim log config/scenarios/long-gps.toml` writes (the simulation is not timed).
 #include <sched.h>
@@ -83,6 +84,20 @@ int main(int argc, char** argv) {
   }
   std::printf("filter+smoother: %zu epochs in %.3f s = %.0f epochs/s on one core (target >= 1000000)%s\n", n, best,
               static_cast<double>(n) / best, ok ? "" : "  [smoother reported an error]");
+  // The same with the options of the pipeline's wrong-fix detection smoothings (processing/pipeline):
+  // neither filter's estimates kept, no smoothed sigma. Not the target figure; it shows what the
+  // options save (the first touch of the output columns is a good part of the default's time).
+  estimation::SmootherOptions lean;
+  lean.keep_forward = lean.keep_backward = lean.smoothed_sigma = false;
+  double best_lean = 1e300;
+  for (int rep = 0; rep < 3; ++rep) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto r = estimation::smooth(epochs, p, lean);
+    best_lean = std::min(best_lean, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    ok = ok && r.ok;
+  }
+  std::printf("filter+smoother, smoothed x only (keep_forward = keep_backward = smoothed_sigma = false): %.3f s = %.0f epochs/s\n",
+              best_lean, static_cast<double>(n) / best_lean);
   // Peak resident memory of this process so far: the input epochs plus one smoother run (each
   // repetition's result is freed before the next one starts).
   rusage self{};
