@@ -170,7 +170,8 @@ struct Linearisation {
   SparseGamma G;
 };
 
-void linearise(const StateVector& x, double dt, const AbsoluteModelParams& p, Linearisation& L) {
+// f(x) into L.fx and, unless f_only, Phi - I and Gamma, Q at x.
+void linearise(const StateVector& x, double dt, const AbsoluteModelParams& p, Linearisation& L, bool f_only = false) {
   const double v = x(kSpeed), tau = x(kAzimuth), kap = x(kCurvature), np = x(kCantRate), al = x(kGradient);
   const double st = std::sin(tau), ct = std::cos(tau), sa = std::sin(al), ca = std::cos(al);
   const double dt2 = dt * dt, dt3 = dt2 * dt;
@@ -182,6 +183,7 @@ void linearise(const StateVector& x, double dt, const AbsoluteModelParams& p, Li
   f(kAzimuth) += kap * v * dt;                                 // (5.49)
   f(kCantAngle) += np * v * dt;                                // (5.51)
   f(kHeight) += v * sa * dt;                                   // (5.55)
+  if (f_only) return;
   Sparse& M = L.M;  // (5.58)-(5.64), in the order of kMRow / kMCol
   const double m[kMEntries] = {st * dt + v * kap * ct * dt2,
                                v * ct * dt - 0.5 * v * v * kap * st * dt2,
@@ -609,7 +611,7 @@ void predict_backward(StateVector& x, Cov& P, double dt, const AbsoluteModelPara
   } else {
     // Newton on f(y) = x, starting from the first-order backward step.
     const StateVector target = x;
-    linearise(target, dt, p, L);
+    linearise(target, dt, p, L, true);
     StateVector y = target - (L.fx - target);
     // One Newton step suffices: the first-order start is off by O(dt^2) in the rates, the step
     // leaves O(dt^4). The Jacobians for the covariance are those at the start point y0, which
