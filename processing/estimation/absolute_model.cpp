@@ -5,9 +5,12 @@
 // - The gauge s (state 9) is structurally uncoupled: Phi (5.58) has no entry in its row or column,
 //   Gamma's zeta column touches only it, its observation (5.69) only it. Its covariance row and
 //   column therefore stay exactly zero off the diagonal, and the filters carry it as a scalar next
-//   to a dense 13 x 13 covariance of the other states (Cov). Every operation on the 13 x 13 block
-//   is the one on the 14 x 14 matrix with the zero terms left out, in the same order, so the
-//   numbers are the same bit for bit (up to the sign of zeros).
+//   to a dense 13 x 13 covariance of the other states (Cov), stored column-major with a column
+//   stride of 16 doubles (whole AVX2 / AVX-512 vectors; the 3 padding rows are zero). Every
+//   operation on the 13 x 13 block is the one on the 14 x 14 matrix with the zero terms left out;
+//   since session 3 the kernels contract products into FMAs, reorder sums and evaluate the Joseph
+//   update on the upper triangle only, so the numbers equal the plain evaluation to rounding (test
+//   FiltersAndSmootherMatchDenseReference compares with a dense Eigen reference).
 // - The two-filter smoother needs the backward prediction at every epoch. Instead of storing it
 //   (105 doubles per epoch: 450 MB for 3 h at 50 Hz), the backward pass keeps a checkpoint (state,
 //   covariance, gate counters) every kBlock epochs and the forward pass recomputes one block of
@@ -738,9 +741,9 @@ struct Runner {
 
 // ---- backward filter with checkpoints ------------------------------------------------------------
 
-// Epochs per block of recomputed backward predictions: 256 x (13 + 145) doubles = 320 KB, which
-// stays in the L2 cache between the recomputation and its use; the checkpoints cost 1.5 KB per
-// block (2 MB for 3 h at 50 Hz).
+// Epochs per block of recomputed backward predictions: 256 x (14 + 13 x 16 + 1) doubles = 450 KB
+// (padded columns), which stays in the L2 cache between the recomputation and its use; the
+// checkpoints cost 1.8 KB per block (4 MB for 3 h at 50 Hz).
 constexpr std::size_t kBlock = 256;
 
 // The backward filter's state at the top of one epoch's step (before the prediction to it).

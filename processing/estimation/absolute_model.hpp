@@ -71,8 +71,11 @@
 // Gamma is exploited, no allocation per epoch (outputs are allocated once up front). The
 // two-filter smoother does not store the backward predictions: it keeps a checkpoint of the
 // backward filter every 256 epochs and recomputes one block of predictions at a time (identical
-// numbers; costs a second backward pass, saves 105 + 14 doubles per epoch). Results are the same
-// bit for bit as with the plain 14 x 14 evaluation.
+// numbers; costs a second backward pass, saves 105 + 14 doubles per epoch). The kernels use FMA
+// (AVX2 / AVX-512 clones chosen at load time), reordered sums, upper-triangle Joseph updates and
+// an L D L^T combination: results equal a plain dense 14 x 14 evaluation of the same equations to
+// rounding, not bit for bit (test FiltersAndSmootherMatchDenseReference: forward within 1e-9, the
+// diffusely started backward filter and the smoother within 1e-6 of sigma).
 #include <Eigen/Core>
 
 #include <cstdint>
