@@ -251,8 +251,8 @@ struct SmootherOptions {
   bool keep_backward = true;
   /// smooth() only: compute the smoothed sigma (SmootherResult::smoothed.sigma). When false that
   /// member stays empty (0 columns) and the two-filter combination skips W = L^-1 P_f, the
-  /// triangular solve with 13 right-hand sides that the sigma needs (about half of the
-  /// combination's cost); the smoothed x is the same bit for bit (it never uses W). For callers
+  /// triangular solve with 13 right-hand sides that only the sigma needs, and the output's
+  /// 14 doubles per epoch; the smoothed x is the same bit for bit (it never uses W). For callers
   /// that need only the smoothed states, e.g. the wrong-fix detection smoothings. store_covariance
   /// still computes W (the covariance is kept, only the sigma is not written).
   bool smoothed_sigma = true;
