@@ -725,7 +725,8 @@ void scalar(Vec& x, Mat& P, std::initializer_list<std::pair<int, double>> h, dou
   joseph<1>(x, P, H, Eigen::Matrix<double, 1, 1>(nu), Eigen::Matrix<double, 1, 1>(sigma * sigma));
 }
 
-void update(Vec& x, Mat& P, const EpochObservations& o, const AbsoluteModelParams& p, double l0) {
+// ref: the linearisation reference at this epoch (nullptr: the running estimate, an EKF).
+void update(Vec& x, Mat& P, const EpochObservations& o, const AbsoluteModelParams& p, double l0, const Vec* ref) {
   if (o.mask & kObsPosition) {  // E, N, H jointly with (5.74) (the test data has all three)
     Eigen::Matrix<double, 3, kStateCount> H = Eigen::Matrix<double, 3, kStateCount>::Zero();
     H(0, kEasting) = H(1, kNorthing) = H(2, kHeight) = 1.0;
@@ -736,9 +737,10 @@ void update(Vec& x, Mat& P, const EpochObservations& o, const AbsoluteModelParam
   }
   auto sg = [](double given, double dflt) { return given > 0 ? given : dflt; };
   if (o.mask & kObsOdometer) {
-    const double mu = x(kOdometerScale), dl = x(kChainage) - l0;
-    scalar(x, P, {{kChainage, mu}, {kOdometerScale, dl}}, o.odometer_m - (l0 + mu * dl),
-           sg(o.sigma_odometer_m, p.noise.odometer_m));
+    const Vec& lp = ref ? *ref : x;
+    const double mu = lp(kOdometerScale), dl = lp(kChainage) - l0;
+    const double pred = l0 + mu * dl + mu * (x(kChainage) - lp(kChainage)) + dl * (x(kOdometerScale) - mu);
+    scalar(x, P, {{kChainage, mu}, {kOdometerScale, dl}}, o.odometer_m - pred, sg(o.sigma_odometer_m, p.noise.odometer_m));
   }
   if (o.mask & kObsCant)
     scalar(x, P, {{kCantAngle, 1.0}}, o.beta_rad - x(kCantAngle), sg(o.sigma_beta_rad, p.noise.beta_rad));
@@ -758,18 +760,32 @@ struct Result {
   Estimates forward, backward, smoothed;
 };
 
+Vec wrapped(Vec d) {
+  d(kAzimuth) = std::remainder(d(kAzimuth), 2.0 * M_PI);
+  return d;
+}
+
+// ref: empty for the EKF, else one linearisation state per epoch (a linearised Kalman filter:
+// x = f(ref) + Phi (x - ref) forward, ref + Phi^-1 (x - f(ref)) backward, diffuse backward prior).
 Result smooth(const std::vector<EpochObservations>& e, const AbsoluteModelParams& p, const Vec& x0f, const Vec& x0b,
-              double l0) {
+              double l0, const std::vector<Vec>& ref = {}) {
+  const bool lin = !ref.empty();
   const auto n = static_cast<Eigen::Index>(e.size());
   Result r;
   for (Estimates* est : {&r.forward, &r.backward, &r.smoothed}) est->x.resize(kStateCount, n), est->sigma.resize(kStateCount, n);
   std::vector<Vec> xb_pred(e.size());
   std::vector<Mat> Pb_pred(e.size());
   Vec x = x0b;
-  Mat P = prior(p.backward_ekf_sigma);
+  Mat P = prior(lin ? p.diffuse_sigma : p.backward_ekf_sigma);
   for (Eigen::Index k = n; k-- > 0;) {
     const auto ku = static_cast<std::size_t>(k);
-    if (k + 1 < n) {
+    if (k + 1 < n && lin) {
+      const Step s = linearise(ref[ku], (e[ku + 1].t - e[ku].t).seconds(), p);
+      const Mat Pi = s.Phi.inverse();
+      x = ref[ku] + Pi * wrapped(x - s.f);
+      P = Pi * (P + s.GQG) * Pi.transpose();
+      symmetrise(P);
+    } else if (k + 1 < n) {
       const double dt = (e[ku + 1].t - e[ku].t).seconds();
       const Vec target = x;
       Vec y = target - (linearise(target, dt, p).f - target);
@@ -781,7 +797,7 @@ Result smooth(const std::vector<EpochObservations>& e, const AbsoluteModelParams
       symmetrise(P);
     }
     xb_pred[ku] = x, Pb_pred[ku] = P;
-    update(x, P, e[ku], p, l0);
+    update(x, P, e[ku], p, l0, lin ? &ref[ku] : nullptr);
     r.backward.x.col(k) = x, r.backward.sigma.col(k) = sigma(P);
   }
   x = x0f;
@@ -789,12 +805,13 @@ Result smooth(const std::vector<EpochObservations>& e, const AbsoluteModelParams
   for (Eigen::Index k = 0; k < n; ++k) {
     const auto ku = static_cast<std::size_t>(k);
     if (k > 0) {
-      const Step s = linearise(x, (e[ku].t - e[ku - 1].t).seconds(), p);
-      x = s.f;
+      const Vec& at = lin ? ref[ku - 1] : x;
+      const Step s = linearise(at, (e[ku].t - e[ku - 1].t).seconds(), p);
+      x = lin ? Vec(s.f + s.Phi * wrapped(x - at)) : s.f;
       P = s.Phi * P * s.Phi.transpose() + s.GQG;
       symmetrise(P);
     }
-    update(x, P, e[ku], p, l0);
+    update(x, P, e[ku], p, l0, lin ? &ref[ku] : nullptr);
     r.forward.x.col(k) = x, r.forward.sigma.col(k) = sigma(P);
     // Two-filter combination with the backward prediction: x + P (P + Pb)^-1 (xb - x), P - P (P + Pb)^-1 P.
     const Eigen::LLT<Mat> llt(P + Pb_pred[ku]);
@@ -836,7 +853,7 @@ std::vector<EpochObservations> with_curvature(std::vector<EpochObservations> e, 
 
 // The optimised forward filter, backward filter and two-filter smoother against the dense
 // reference on the synthetic track (50 s at 20 Hz with 1 Hz GPS and the wheel curvature at every
-// epoch). The two evaluations round differently (FMA, order of sums, joint vs decorrelated GPS
+// epoch), as an EKF and linearised about the first smoothed solution. The two evaluations round differently (FMA, order of sums, joint vs decorrelated GPS
 // update, the dense inverse of Phi). Tolerances, x in units of sigma and sigma relative:
 // forward 1e-9 (it starts from a tight prior: rounding stays near 1e-16 x the condition of P,
 // measured 2e-10 / 6e-13 before the kernels were optimised); backward and smoothed 1e-6: the
@@ -878,6 +895,27 @@ TEST(AbsoluteModel, FiltersAndSmootherMatchDenseReference) {
   f2.add(fo.forward, ref.forward);
   EXPECT_LT(f2.x, 1e-9);
   EXPECT_LT(f2.sigma, 1e-9);
+  // A pass linearised about the first smoothed solution (the pipeline's later iterations): the
+  // backward filter starts from the diffuse prior (1000 x the initial sigma), same tolerances.
+  std::vector<StateVector> about(e.size());
+  for (std::size_t k = 0; k < e.size(); ++k) about[k] = r.smoothed.x.col(static_cast<Eigen::Index>(k));
+  SmootherOptions lin = opt;
+  lin.reference = about;
+  const SmootherResult rl = smooth(e, p, lin);
+  ASSERT_TRUE(rl.ok) << rl.error;
+  const dense::Result refl = dense::smooth(e, p, x0f, x0b, e.front().odometer_m, about);
+  Worst fl, bl, sl;
+  fl.add(rl.forward, refl.forward);
+  bl.add(rl.backward, refl.backward);
+  sl.add(rl.smoothed, refl.smoothed);
+  std::printf("linearised: forward x %.2e sigma %.2e, backward x %.2e sigma %.2e, smoothed x %.2e sigma %.2e\n", fl.x,
+              fl.sigma, bl.x, bl.sigma, sl.x, sl.sigma);
+  EXPECT_LT(fl.x, 1e-9);
+  EXPECT_LT(fl.sigma, 1e-9);
+  for (const Worst* w : {&bl, &sl}) {
+    EXPECT_LT(w->x, 1e-6);
+    EXPECT_LT(w->sigma, 1e-6);
+  }
 }
 
 // SmootherOptions::smoothed_sigma = false: no smoothed sigma (0 columns), the same smoothed x bit
