@@ -968,8 +968,21 @@ TROLLEY_HOT bool combine(const StateVector& x, const Cov& P, const StateVector& 
   if (p.fix_gradient_offset) A[red(kGradientOffset) * (NS + 1)] = 1.0;
   const double Ag = P.gauge + Pb.gauge;
   if (!(Ag > 0.0)) return false;
+  StateVector d = xb - x;
+  d(kAzimuth) = wrap_pi(d(kAzimuth));
+  if (p.fix_odometer_scale) d(kOdometerScale) = 0.0;
+  if (p.fix_gradient_offset) d(kGradientOffset) = 0.0;
+  alignas(64) double y[NS];
+  for (int i = 0; i < NS; ++i) y[i] = i < NR ? d(kFull[i]) : 0.0;
+  // W = L^-1 P (row i of P is its column i), only when the sigma or covariance is wanted.
+  const bool want_w = ss || Ps;
+  alignas(64) double W[NR][NS];
+  if (want_w) std::memcpy(W, P.m, sizeof W);
   // L D L^T, right-looking on whole columns: Lc[j] = column j of L below the diagonal (zero
-  // elsewhere), Lr[i] = row i of L left of the diagonal (zero elsewhere), invd = D^-1.
+  // elsewhere), Lr[i] = row i of L left of the diagonal (zero elsewhere), invd = D^-1. The
+  // forward solves L z = d (in y) and L W = P run in the same loop, right-looking as well: once
+  // pivot j is known, its final row is subtracted from all rows below. Independent of the pivot
+  // chain, they fill its latency.
   alignas(64) double Lc[NR][NS], Lr[NR][NS], invd[NS];
   for (int i = 0; i < NR; ++i)
     for (int c = 0; c < NS; ++c) Lr[i][c] = 0.0;
@@ -991,20 +1004,18 @@ TROLLEY_HOT bool combine(const StateVector& x, const Cov& P, const StateVector& 
 #pragma GCC ivdep
       for (int i = 0; i < NS; ++i) cc[i] -= l * uj[i];
     }
+    const double zj = y[j];  // L z = d
+    for (int i = 0; i < NS; ++i) y[i] -= zj * Lc[j][i];
+    if (want_w)  // L W = P
+      for (int c = j + 1; c < NR; ++c) {
+        const double l = Lc[j][c];
+#pragma GCC ivdep
+        for (int i = 0; i < NS; ++i) W[c][i] -= l * W[j][i];
+      }
   }
   const double lg = std::sqrt(Ag);
-  StateVector d = xb - x;
-  d(kAzimuth) = wrap_pi(d(kAzimuth));
-  if (p.fix_odometer_scale) d(kOdometerScale) = 0.0;
-  if (p.fix_gradient_offset) d(kGradientOffset) = 0.0;
   const double yg = d(kGauge) / lg / lg;
   xs[kGauge] = x(kGauge) + P.gauge * yg;
-  alignas(64) double y[NS];
-  for (int i = 0; i < NS; ++i) y[i] = i < NR ? d(kFull[i]) : 0.0;
-  for (int k = 0; k < NR; ++k) {  // L z = d, column by column
-    const double zk = y[k];
-    for (int i = 0; i < NS; ++i) y[i] -= zk * Lc[k][i];
-  }
   for (int i = 0; i < NS; ++i) y[i] *= invd[i < NR ? i : 0];  // D^-1 z
   for (int k = NR - 1; k >= 0; --k) {  // L^T y = D^-1 z, column k of L^T = row k of L
     const double yk = y[k];
@@ -1016,18 +1027,8 @@ TROLLEY_HOT bool combine(const StateVector& x, const Cov& P, const StateVector& 
     for (int i = 0; i < NS; ++i) dx[i] += pj[i] * y[j];
   }
   for (int i = 0; i < NR; ++i) xs[kFull[i]] = x(kFull[i]) + dx[i];
-  if (!ss && !Ps) return true;
-  // W = L^-1 P (row i of P is its column i), right-looking: once row k is final it is
-  // subtracted from all rows below it (independent updates, no chain through one accumulator).
-  // sq = diag(W^T D^-1 W).
-  alignas(64) double W[NR][NS], sq[NS];
-  std::memcpy(W, P.m, sizeof W);
-  for (int k = 0; k < NR; ++k)
-    for (int i = k + 1; i < NR; ++i) {
-      const double l = Lc[k][i];
-#pragma GCC ivdep
-      for (int c = 0; c < NS; ++c) W[i][c] -= l * W[k][c];
-    }
+  if (!want_w) return true;
+  alignas(64) double sq[NS];  // diag(W^T D^-1 W)
   for (int c = 0; c < NS; ++c) sq[c] = 0.0;
   for (int i = 0; i < NR; ++i) {
     const double di = invd[i];
