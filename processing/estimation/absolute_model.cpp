@@ -5,9 +5,12 @@
 // - The gauge s (state 9) is structurally uncoupled: Phi (5.58) has no entry in its row or column,
 //   Gamma's zeta column touches only it, its observation (5.69) only it. Its covariance row and
 //   column therefore stay exactly zero off the diagonal, and the filters carry it as a scalar next
-//   to a dense 13 x 13 covariance of the other states (Cov). Every operation on the 13 x 13 block
-//   is the one on the 14 x 14 matrix with the zero terms left out, in the same order, so the
-//   numbers are the same bit for bit (up to the sign of zeros).
+//   to a dense 13 x 13 covariance of the other states (Cov), stored column-major with a column
+//   stride of 16 doubles (whole AVX2 / AVX-512 vectors; the 3 padding rows are zero). Every
+//   operation on the 13 x 13 block is the one on the 14 x 14 matrix with the zero terms left out;
+//   since session 3 the kernels contract products into FMAs, reorder sums and evaluate the Joseph
+//   update on the upper triangle only, so the numbers equal the plain evaluation to rounding (test
+//   FiltersAndSmootherMatchDenseReference compares with a dense Eigen reference).
 // - The two-filter smoother needs the backward prediction at every epoch. Instead of storing it
 //   (105 doubles per epoch: 450 MB for 3 h at 50 Hz), the backward pass keeps a checkpoint (state,
 //   covariance, gate counters) every kBlock epochs and the forward pass recomputes one block of
@@ -19,6 +22,7 @@
 #include <Eigen/Dense>
 
 #include <algorithm>
+#include <bit>
 #include <cassert>
 #include <cmath>
 #include <cstring>
@@ -36,10 +40,11 @@ constexpr int N = kStateCount;
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// Hot 13 x 13 kernels get an AVX2 clone next to the portable one (chosen at load time). "avx2"
-// does not imply FMA, so both clones round every product and sum alike: identical results.
+// Hot 13 x 13 kernels get AVX-512 and AVX2 + FMA clones next to the portable one (chosen at load
+// time). The clones contract a * b + c into FMAs where the portable one rounds twice: results agree
+// to rounding, not bit for bit (test FiltersAndSmootherMatchDenseReference bounds the difference).
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define TROLLEY_HOT __attribute__((target_clones("avx2", "default")))
+#define TROLLEY_HOT __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
 #else
 #define TROLLEY_HOT
 #endif
@@ -47,6 +52,9 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // ---- the reduced covariance ----------------------------------------------------------------------
 
 constexpr int NR = N - 1;  // coupled states: all but the gauge (reduced indices 0..12)
+// Column stride of the reduced covariance: 13 rounded up to whole 4-double (AVX2) vectors. The
+// padding rows 13..15 are zero and stay zero (every kernel adds multiples of zero to them).
+constexpr int NS = 16;
 // Reduced index of each full state (-1: the gauge) and back.
 constexpr int kRed[N] = {0, 1, 2, 3, 4, 5, 6, 7, 8, -1, 9, 10, 11, 12};
 constexpr int kFull[NR] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 10, 11, 12, 13};
@@ -55,12 +63,12 @@ constexpr int red(State s) { return kRed[s]; }
 // Covariance of the 14 states: dense 13 x 13 block (column-major) of the coupled states and the
 // gauge variance; the gauge's covariances with the others are zero by construction.
 struct Cov {
-  alignas(64) double m[NR * NR];
+  alignas(64) double m[NR * NS];
   double gauge;
-  double& operator()(int r, int c) { return m[c * NR + r]; }
-  double operator()(int r, int c) const { return m[c * NR + r]; }
-  double* col(int c) { return m + c * NR; }
-  const double* col(int c) const { return m + c * NR; }
+  double& operator()(int r, int c) { return m[c * NS + r]; }
+  double operator()(int r, int c) const { return m[c * NS + r]; }
+  double* col(int c) { return m + c * NS; }
+  const double* col(int c) const { return m + c * NS; }
 };
 
 StateMatrix to_full(const Cov& P) {
@@ -165,7 +173,8 @@ struct Linearisation {
   SparseGamma G;
 };
 
-void linearise(const StateVector& x, double dt, const AbsoluteModelParams& p, Linearisation& L) {
+// f(x) into L.fx and, unless f_only, Phi - I and Gamma, Q at x.
+void linearise(const StateVector& x, double dt, const AbsoluteModelParams& p, Linearisation& L, bool f_only = false) {
   const double v = x(kSpeed), tau = x(kAzimuth), kap = x(kCurvature), np = x(kCantRate), al = x(kGradient);
   const double st = std::sin(tau), ct = std::cos(tau), sa = std::sin(al), ca = std::cos(al);
   const double dt2 = dt * dt, dt3 = dt2 * dt;
@@ -177,6 +186,7 @@ void linearise(const StateVector& x, double dt, const AbsoluteModelParams& p, Li
   f(kAzimuth) += kap * v * dt;                                 // (5.49)
   f(kCantAngle) += np * v * dt;                                // (5.51)
   f(kHeight) += v * sa * dt;                                   // (5.55)
+  if (f_only) return;
   Sparse& M = L.M;  // (5.58)-(5.64), in the order of kMRow / kMCol
   const double m[kMEntries] = {st * dt + v * kap * ct * dt2,
                                v * ct * dt - 0.5 * v * v * kap * st * dt2,
@@ -247,7 +257,7 @@ TROLLEY_HOT void congruence_fixed(Cov& P, const double* __restrict v) {
     const double* __restrict src = P.col(kPattern.col[e]);
     const double ve = v[e];
 #pragma GCC ivdep
-    for (int i = 0; i < NR; ++i) dst[i] += ve * src[i];
+    for (int i = 0; i < NS; ++i) dst[i] += ve * src[i];
   }
 }
 void congruence(Cov& P, const Sparse& M) {
@@ -264,7 +274,7 @@ template <int c>
 #pragma GCC unroll 6
   for (int a = 0; a < n; ++a)
 #pragma GCC unroll 6
-    for (int b = 0; b < n; ++b) P.m[kGammaRow[c][a] + NR * kGammaRow[c][b]] += q * G.v[c][a] * G.v[c][b];
+    for (int b = 0; b < n; ++b) P.m[kGammaRow[c][a] + NS * kGammaRow[c][b]] += q * G.v[c][a] * G.v[c][b];
 }
 void add_process_noise(Cov& P, const SparseGamma& G) {
   add_gamma_column<0>(P, G);
@@ -277,7 +287,7 @@ void add_process_noise(Cov& P, const SparseGamma& G) {
   add_gamma_column<7>(P, G);
 }
 
-void symmetrise(Cov& P) {  // (5.30)-(5.31), in place
+TROLLEY_HOT void symmetrise(Cov& P) {  // (5.30)-(5.31), in place
 #pragma GCC unroll 13
   for (int j = 0; j < NR; ++j)
 #pragma GCC unroll 13
@@ -329,12 +339,12 @@ double wrap_pi(double a) {
 // triangle is restored by mirror_upper at the end of the epoch's update, before anything reads
 // whole rows or columns again.
 inline double upper(const Cov& P, int i, int j) { return i <= j ? P(i, j) : P(j, i); }
-inline void mirror_upper(Cov& P) {
+TROLLEY_HOT void mirror_upper(Cov& P) {
   double* __restrict m = P.m;
 #pragma GCC unroll 13
   for (int j = 0; j < NR; ++j)
 #pragma GCC unroll 13
-    for (int i = 0; i < j; ++i) m[i * NR + j] = m[j * NR + i];
+    for (int i = 0; i < j; ++i) m[i * NS + j] = m[j * NS + i];
 }
 
 // Joseph form (5.29) for one scalar observation with sparse row h on the coupled states (reduced
@@ -346,28 +356,41 @@ inline void mirror_upper(Cov& P) {
 // holds by construction). Reads only the upper triangle of P; the whole columns are evaluated
 // (straight vector loops), their lower parts are meaningless until the mirror. O(n^2), no
 // temporaries. The gauge is untouched (its u and K entries are zero).
+template <int j0, int j1, int rows>
+[[gnu::always_inline]] inline void joseph_columns(Cov& P, const double* __restrict u, const double* __restrict K,
+                                                  const double* __restrict w, const double* __restrict rK) {
+#pragma GCC unroll 4
+  for (int j = j0; j < j1; ++j) {
+    double* __restrict c = P.col(j);
+    const double uj = u[j], kj = K[j];
+#pragma GCC ivdep
+    for (int i = 0; i < rows; ++i) c[i] = c[i] - K[i] * uj - w[i] * kj + rK[i] * kj;
+  }
+}
 TROLLEY_HOT void joseph_scalar(StateVector& x, Cov& P, const int* idx, const double* h, int nh, double innov, double r,
                                double s) {
-  alignas(64) double u[NR], K[NR], w[NR];
-  for (int i = 0; i < NR; ++i) u[i] = 0.0;
+  alignas(64) double u[NS], K[NS], w[NS], rK[NS];
+  for (int i = 0; i < NS; ++i) u[i] = 0.0;
   for (int j = 0; j < nh; ++j) {  // u = P h: column idx down to the diagonal, then row idx
     const int c = idx[j];
     const double* __restrict pc = P.col(c);
     const double hj = h[j];
     for (int i = 0; i <= c; ++i) u[i] += hj * pc[i];
-    for (int i = c + 1; i < NR; ++i) u[i] += hj * P.m[i * NR + c];
+    for (int i = c + 1; i < NR; ++i) u[i] += hj * P.m[i * NS + c];
   }
   double hu = 0.0;
   for (int j = 0; j < nh; ++j) hu += h[j] * u[idx[j]];
-  for (int i = 0; i < NR; ++i) K[i] = u[i] / s;
+  const double inv_s = 1.0 / s;
+  for (int i = 0; i < NS; ++i) K[i] = u[i] * inv_s;
   double* __restrict xd = x.data();
   for (int i = 0; i < NR; ++i) xd[kFull[i]] += K[i] * innov;
-  for (int i = 0; i < NR; ++i) w[i] = u[i] - K[i] * hu;
-  for (int j = 0; j < NR; ++j) {
-    double* __restrict c = P.col(j);
-    const double uj = u[j], kj = K[j];
-    for (int i = 0; i < NR; ++i) c[i] = c[i] - K[i] * uj - w[i] * kj + r * K[i] * kj;
-  }
+  for (int i = 0; i < NS; ++i) w[i] = u[i] - K[i] * hu;
+  for (int i = 0; i < NS; ++i) rK[i] = r * K[i];
+  // Upper triangle only, in whole vectors: column j down to row j rounded up to a multiple of 4.
+  joseph_columns<0, 4, 4>(P, u, K, w, rK);
+  joseph_columns<4, 8, 8>(P, u, K, w, rK);
+  joseph_columns<8, 12, 12>(P, u, K, w, rK);
+  joseph_columns<12, 13, 16>(P, u, K, w, rK);
 }
 
 // The same for the gauge observation (5.69), h = 1 on the gauge alone: only the scalar changes.
@@ -400,11 +423,7 @@ Verdict gate(const Gating& g, GateState& gs, int group, double d2, int dof) {
   return Verdict::Reject;
 }
 
-int bit_index(uint8_t bit) {
-  int i = 0;
-  while (bit > 1) { bit = static_cast<uint8_t>(bit >> 1); ++i; }
-  return i;
-}
+int bit_index(uint8_t bit) { return std::countr_zero(static_cast<unsigned>(bit)); }  // bit > 0
 
 struct UpdateContext {
   const AbsoluteModelParams* p;
@@ -595,7 +614,7 @@ void predict_backward(StateVector& x, Cov& P, double dt, const AbsoluteModelPara
   } else {
     // Newton on f(y) = x, starting from the first-order backward step.
     const StateVector target = x;
-    linearise(target, dt, p, L);
+    linearise(target, dt, p, L, true);
     StateVector y = target - (L.fx - target);
     // One Newton step suffices: the first-order start is off by O(dt^2) in the rates, the step
     // leaves O(dt^4). The Jacobians for the covariance are those at the start point y0, which
@@ -608,41 +627,6 @@ void predict_backward(StateVector& x, Cov& P, double dt, const AbsoluteModelPara
   add_process_noise(P, L.G);
   congruence(P, inverse_of(L.M));
   symmetrise(P);
-}
-
-// Cholesky A = L L^T of a symmetric positive definite NR x NR matrix (lower triangle of L in a
-// plain array, row-major) -- small loops beat the generic blocked paths at this size.
-bool cholesky_reduced(const double* A, double L[NR][NR]) {
-  for (int j = 0; j < NR; ++j) {
-    double d = A[j * NR + j];
-    for (int k = 0; k < j; ++k) d -= L[j][k] * L[j][k];
-    if (!(d > 0.0)) return false;
-    const double ljj = std::sqrt(d);
-    L[j][j] = ljj;
-    const double inv = 1.0 / ljj;
-    for (int i = j + 1; i < NR; ++i) {
-      double a = A[j * NR + i];
-      for (int k = 0; k < j; ++k) a -= L[i][k] * L[j][k];
-      L[i][j] = a * inv;
-    }
-  }
-  return true;
-}
-// Solves L y = b in place.
-void forward_subst(const double L[NR][NR], double* b) {
-  for (int i = 0; i < NR; ++i) {
-    double a = b[i];
-    for (int k = 0; k < i; ++k) a -= L[i][k] * b[k];
-    b[i] = a / L[i][i];
-  }
-}
-// Solves L^T y = b in place.
-void backward_subst(const double L[NR][NR], double* b) {
-  for (int i = NR - 1; i >= 0; --i) {
-    double a = b[i];
-    for (int k = i + 1; k < NR; ++k) a -= L[k][i] * b[k];
-    b[i] = a / L[i][i];
-  }
 }
 
 // Sets the rows / columns of held states to zero.
@@ -664,7 +648,7 @@ void hold(StateMatrix& P, const AbsoluteModelParams& p) {
 
 Cov prior(const StateSigma& s, const AbsoluteModelParams& p) {
   Cov P;
-  std::fill(P.m, P.m + NR * NR, 0.0);
+  std::fill(P.m, P.m + NR * NS, 0.0);
   for (int i = 0; i < NR; ++i) P(i, i) = s(kFull[i]) * s(kFull[i]);
   P.gauge = s(kGauge) * s(kGauge);
   hold(P, p);
@@ -677,9 +661,14 @@ void unmask(StateMatrix& A, const AbsoluteModelParams& p) {
   if (p.fix_gradient_offset) A(kGradientOffset, kGradientOffset) = 1.0;
 }
 
-void write_sigma(const Cov& P, double* __restrict out) {  // sqrt of the diagonal, full order
-  for (int i = 0; i < NR; ++i) out[kFull[i]] = std::sqrt(std::max(P(i, i), 0.0));
-  out[kGauge] = std::sqrt(std::max(P.gauge, 0.0));
+// sqrt of the diagonal in full order: gathered into full order first, then one vector square root.
+TROLLEY_HOT void write_sigma(const Cov& P, double* __restrict out) {
+  alignas(64) double d[NS] = {};
+  for (int i = 0; i < kGauge; ++i) d[i] = P(i, i);
+  d[kGauge] = P.gauge;
+  for (int i = kGauge + 1; i < N; ++i) d[i] = P(i - 1, i - 1);
+  for (int i = 0; i < NS; ++i) d[i] = std::sqrt(std::max(d[i], 0.0));
+  std::memcpy(out, d, sizeof(double) * N);
 }
 StateVector sigma_of(const StateMatrix& P) { return P.diagonal().cwiseMax(0.0).cwiseSqrt(); }
 
@@ -714,11 +703,11 @@ void advise_huge_pages([[maybe_unused]] void* data, [[maybe_unused]] std::size_t
 #endif
 }
 
-void allocate(Estimates& est, std::size_t n) {
+void allocate(Estimates& est, std::size_t n, bool with_sigma = true) {
   est.x.resize(N, static_cast<Eigen::Index>(n));  // not value-initialised: every column is written
-  est.sigma.resize(N, static_cast<Eigen::Index>(n));
+  est.sigma.resize(N, with_sigma ? static_cast<Eigen::Index>(n) : 0);
   advise_huge_pages(est.x.data(), sizeof(double) * N * n);
-  advise_huge_pages(est.sigma.data(), sizeof(double) * N * n);
+  advise_huge_pages(est.sigma.data(), sizeof(double) * static_cast<std::size_t>(est.sigma.size()));
 }
 
 void compute_gaps(std::span<const EpochObservations> e, SmootherResult& r) {
@@ -752,9 +741,9 @@ struct Runner {
 
 // ---- backward filter with checkpoints ------------------------------------------------------------
 
-// Epochs per block of recomputed backward predictions: 256 x (13 + 145) doubles = 320 KB, which
-// stays in the L2 cache between the recomputation and its use; the checkpoints cost 1.5 KB per
-// block (2 MB for 3 h at 50 Hz).
+// Epochs per block of recomputed backward predictions: 256 x (14 + 13 x 16 + 1) doubles = 450 KB
+// (padded columns), which stays in the L2 cache between the recomputation and its use; the
+// checkpoints cost 1.8 KB per block (4 MB for 3 h at 50 Hz).
 constexpr std::size_t kBlock = 256;
 
 // The backward filter's state at the top of one epoch's step (before the prediction to it).
@@ -961,63 +950,105 @@ SmootherResult forward_filter(std::span<const EpochObservations> e, const Absolu
 namespace {
 
 // Two-filter combination (5.41)-(5.42) of the forward a-posteriori estimate (x, P) with the
-// backward prediction (xb, Pb) at one epoch: with A = P + Pb = L L^T,
-//   x_s = x + P A^-1 (xb - x),  P_s = P - W^T W,  W = L^-1 P,
-// the gauge separately (its A is a scalar). Writes x_s, sigma_s and, when Ps, the covariance.
-// Returns false when A is not positive definite (then nothing is written).
+// backward prediction (xb, Pb) at one epoch: with A = P + Pb = L D L^T (L unit lower triangular,
+// D diagonal; no square roots, no divisions in the solves),
+//   x_s = x + P y,  y = A^-1 d = L^-T D^-1 L^-1 d,  d = xb - x,
+//   P_s = P - W^T D^-1 W,  W = L^-1 P,
+// the gauge separately (its A is a scalar). x_s = x + W^T D^-1 (L^-1 d) would save a solve, but
+// x_s would then depend on whether sigma is wanted; this way it does not
+// (SmootherOptions::smoothed_sigma). W is computed only when ss or Ps is given (the sigma /
+// covariance are written there). Writes x_s always. Returns false when A is not positive
+// definite (then nothing is written). Small fixed-size loops: at 13 x 13 the kernel is bound by
+// the latency of its chain of pivots, which L D L^T shortens by the square root.
 TROLLEY_HOT bool combine(const StateVector& x, const Cov& P, const StateVector& xb, const Cov& Pb, const AbsoluteModelParams& p,
              double* __restrict xs, double* __restrict ss, StateMatrix* Ps) {
-  alignas(64) double A[NR * NR];
-  for (int i = 0; i < NR * NR; ++i) A[i] = P.m[i] + Pb.m[i];
-  if (p.fix_odometer_scale) A[red(kOdometerScale) * (NR + 1)] = 1.0;  // unmask
-  if (p.fix_gradient_offset) A[red(kGradientOffset) * (NR + 1)] = 1.0;
+  alignas(64) double A[NR * NS];
+  for (int i = 0; i < NR * NS; ++i) A[i] = P.m[i] + Pb.m[i];
+  if (p.fix_odometer_scale) A[red(kOdometerScale) * (NS + 1)] = 1.0;  // unmask
+  if (p.fix_gradient_offset) A[red(kGradientOffset) * (NS + 1)] = 1.0;
   const double Ag = P.gauge + Pb.gauge;
-  alignas(64) double Lc[NR][NR];
-  if (!cholesky_reduced(A, Lc) || !(Ag > 0.0)) return false;
-  const double lg = std::sqrt(Ag);
+  if (!(Ag > 0.0)) return false;
   StateVector d = xb - x;
   d(kAzimuth) = wrap_pi(d(kAzimuth));
   if (p.fix_odometer_scale) d(kOdometerScale) = 0.0;
   if (p.fix_gradient_offset) d(kGradientOffset) = 0.0;
-  double y[NR];
-  for (int i = 0; i < NR; ++i) y[i] = d(kFull[i]);
-  forward_subst(Lc, y);
-  backward_subst(Lc, y);  // y = A^-1 d
-  double yg = d(kGauge) / lg;
-  yg = yg / lg;
-  for (int i = 0; i < NR; ++i) {  // P symmetric: row i of P is its column i
-    const double* __restrict pi = P.col(i);
-    double a = x(kFull[i]);
-    for (int j = 0; j < NR; ++j) a += pi[j] * y[j];
-    xs[kFull[i]] = a;
+  alignas(64) double y[NS];
+  for (int i = 0; i < NS; ++i) y[i] = i < NR ? d(kFull[i]) : 0.0;
+  // W = L^-1 P (row i of P is its column i), only when the sigma or covariance is wanted.
+  const bool want_w = ss || Ps;
+  alignas(64) double W[NR][NS];
+  if (want_w) std::memcpy(W, P.m, sizeof W);
+  // L D L^T, right-looking on whole columns: Lc[j] = column j of L below the diagonal (zero
+  // elsewhere), Lr[i] = row i of L left of the diagonal (zero elsewhere), invd = D^-1. The
+  // forward solves L z = d (in y) and L W = P run in the same loop, right-looking as well: once
+  // pivot j is known, its final row is subtracted from all rows below. Independent of the pivot
+  // chain, they fill its latency.
+  alignas(64) double Lc[NR][NS], Lr[NR][NS], invd[NS];
+  for (int i = 0; i < NR; ++i)
+    for (int c = 0; c < NS; ++c) Lr[i][c] = 0.0;
+  for (int j = 0; j < NR; ++j) {
+    const double* __restrict cj = A + j * NS;
+    const double djj = cj[j];
+    if (!(djj > 0.0)) return false;
+    const double inv = 1.0 / djj;
+    invd[j] = inv;
+    alignas(64) double uj[NS];  // column j of L D below the diagonal
+    for (int i = 0; i < NS; ++i) {
+      uj[i] = i > j ? cj[i] : 0.0;
+      Lc[j][i] = uj[i] * inv;
+    }
+    for (int c = j + 1; c < NR; ++c) {
+      double* __restrict cc = A + c * NS;
+      const double l = Lc[j][c];
+      Lr[c][j] = l;
+#pragma GCC ivdep
+      for (int i = 0; i < NS; ++i) cc[i] -= l * uj[i];
+    }
+    const double zj = y[j];  // L z = d
+    for (int i = 0; i < NS; ++i) y[i] -= zj * Lc[j][i];
+    if (want_w)  // L W = P
+      for (int c = j + 1; c < NR; ++c) {
+        const double l = Lc[j][c];
+#pragma GCC ivdep
+        for (int i = 0; i < NS; ++i) W[c][i] -= l * W[j][i];
+      }
   }
+  const double lg = std::sqrt(Ag);
+  const double yg = d(kGauge) / lg / lg;
   xs[kGauge] = x(kGauge) + P.gauge * yg;
-  // W = L^-1 P row by row (row i of W = column i of the column-by-column solve), sq = diag(W^T W).
-  alignas(64) double W[NR][NR], sq[NR];
-  for (int c = 0; c < NR; ++c) sq[c] = 0.0;
-  for (int i = 0; i < NR; ++i) {
-    alignas(64) double acc[NR];
-    const double* __restrict pi = P.col(i);
-    for (int c = 0; c < NR; ++c) acc[c] = pi[c];
-    for (int k = 0; k < i; ++k) {
-      const double l = Lc[i][k];
-      for (int c = 0; c < NR; ++c) acc[c] -= l * W[k][c];
-    }
-    const double dii = Lc[i][i];
-    for (int c = 0; c < NR; ++c) {
-      W[i][c] = acc[c] / dii;
-      sq[c] += W[i][c] * W[i][c];
-    }
+  for (int i = 0; i < NS; ++i) y[i] *= invd[i < NR ? i : 0];  // D^-1 z
+  for (int k = NR - 1; k >= 0; --k) {  // L^T y = D^-1 z, column k of L^T = row k of L
+    const double yk = y[k];
+    for (int i = 0; i < NS; ++i) y[i] -= yk * Lr[k][i];
   }
-  for (int c = 0; c < NR; ++c) ss[kFull[c]] = std::sqrt(std::max(P(c, c) - sq[c], 0.0));
+  alignas(64) double dx[NS] = {};
+  for (int j = 0; j < NR; ++j) {  // P y, column by column
+    const double* __restrict pj = P.col(j);
+    for (int i = 0; i < NS; ++i) dx[i] += pj[i] * y[j];
+  }
+  for (int i = 0; i < NR; ++i) xs[kFull[i]] = x(kFull[i]) + dx[i];
+  if (!want_w) return true;
+  alignas(64) double sq[NS];  // diag(W^T D^-1 W)
+  for (int c = 0; c < NS; ++c) sq[c] = 0.0;
+  for (int i = 0; i < NR; ++i) {
+    const double di = invd[i];
+    for (int c = 0; c < NS; ++c) sq[c] += W[i][c] * W[i][c] * di;
+  }
   const double wg = P.gauge / lg;
-  ss[kGauge] = std::sqrt(std::max(P.gauge - wg * wg, 0.0));
+  if (ss) {  // gathered into full order, then one vector square root
+    alignas(64) double v[NS] = {};
+    for (int i = 0; i < kGauge; ++i) v[i] = P(i, i) - sq[i];
+    v[kGauge] = P.gauge - wg * wg;
+    for (int i = kGauge + 1; i < N; ++i) v[i] = P(i - 1, i - 1) - sq[i - 1];
+    for (int i = 0; i < NS; ++i) v[i] = std::sqrt(std::max(v[i], 0.0));
+    std::memcpy(ss, v, sizeof(double) * N);
+  }
   if (Ps) {
     Ps->setZero();
     for (int a = 0; a < NR; ++a)
       for (int b = 0; b <= a; ++b) {
         double dot = 0.0;
-        for (int i = 0; i < NR; ++i) dot += W[i][a] * W[i][b];
+        for (int i = 0; i < NR; ++i) dot += W[i][a] * W[i][b] * invd[i];
         (*Ps)(kFull[a], kFull[b]) = (*Ps)(kFull[b], kFull[a]) = P(a, b) - dot;
       }
     (*Ps)(kGauge, kGauge) = P.gauge - wg * wg;
@@ -1034,7 +1065,7 @@ SmootherResult smooth(std::span<const EpochObservations> e, const AbsoluteModelP
   const Runner R{e, p, opt, odometer_origin(e)};
   if (opt.keep_forward) allocate(res.forward, n);
   if (opt.keep_backward) allocate(res.backward, n);
-  allocate(res.smoothed, n);
+  allocate(res.smoothed, n, opt.smoothed_sigma);
   if (opt.store_covariance) res.smoothed_covariance.resize(n);
   const bool rts = opt.kind == SmootherKind::Rts;
 
@@ -1086,10 +1117,11 @@ SmootherResult smooth(std::span<const EpochObservations> e, const AbsoluteModelP
     if (k % kBlock == 0) recompute_block(R, checkpoints[k / kBlock], k / kBlock, bx.get(), bP.get());
     const std::size_t kb = k % kBlock;
     StateMatrix* Ps = opt.store_covariance ? &res.smoothed_covariance[k] : nullptr;
-    if (!combine(x, P, bx[kb], bP[kb], p, res.smoothed.x.col(kk).data(), res.smoothed.sigma.col(kk).data(), Ps)) {
+    double* ss = opt.smoothed_sigma ? res.smoothed.sigma.col(kk).data() : nullptr;
+    if (!combine(x, P, bx[kb], bP[kb], p, res.smoothed.x.col(kk).data(), ss, Ps)) {
       // cannot happen for PD covariances; keep the forward estimate
       res.smoothed.x.col(kk) = x;
-      write_sigma(P, res.smoothed.sigma.col(kk).data());
+      if (ss) write_sigma(P, ss);
       if (Ps) *Ps = to_full(P);
     }
   }
@@ -1100,7 +1132,7 @@ SmootherResult smooth(std::span<const EpochObservations> e, const AbsoluteModelP
     StateVector xs = fx_post[n - 1];
     StateMatrix Pss = fP_post[n - 1];
     res.smoothed.x.col(static_cast<Eigen::Index>(n - 1)) = xs;
-    res.smoothed.sigma.col(static_cast<Eigen::Index>(n - 1)) = sigma_of(Pss);
+    if (opt.smoothed_sigma) res.smoothed.sigma.col(static_cast<Eigen::Index>(n - 1)) = sigma_of(Pss);
     if (opt.store_covariance) res.smoothed_covariance[n - 1] = Pss;
     for (std::size_t k = n - 1; k-- > 0;) {
       StateMatrix Pp = fP_pred[k + 1];
@@ -1118,7 +1150,7 @@ SmootherResult smooth(std::span<const EpochObservations> e, const AbsoluteModelP
       symmetrise(Pss);
       hold(Pss, p);
       res.smoothed.x.col(static_cast<Eigen::Index>(k)) = xs;
-      res.smoothed.sigma.col(static_cast<Eigen::Index>(k)) = sigma_of(Pss);
+      if (opt.smoothed_sigma) res.smoothed.sigma.col(static_cast<Eigen::Index>(k)) = sigma_of(Pss);
       if (opt.store_covariance) res.smoothed_covariance[k] = Pss;
     }
   }

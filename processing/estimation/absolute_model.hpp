@@ -71,8 +71,11 @@
 // Gamma is exploited, no allocation per epoch (outputs are allocated once up front). The
 // two-filter smoother does not store the backward predictions: it keeps a checkpoint of the
 // backward filter every 256 epochs and recomputes one block of predictions at a time (identical
-// numbers; costs a second backward pass, saves 105 + 14 doubles per epoch). Results are the same
-// bit for bit as with the plain 14 x 14 evaluation.
+// numbers; costs a second backward pass, saves 105 + 14 doubles per epoch). The kernels use FMA
+// (AVX2 / AVX-512 clones chosen at load time), reordered sums, upper-triangle Joseph updates and
+// an L D L^T combination: results equal a plain dense 14 x 14 evaluation of the same equations to
+// rounding, not bit for bit (test FiltersAndSmootherMatchDenseReference: forward within 1e-9, the
+// diffusely started backward filter and the smoother within 1e-6 of sigma).
 #include <Eigen/Core>
 
 #include <cstdint>
@@ -251,6 +254,13 @@ struct SmootherOptions {
   /// member stays empty (0 columns); the smoothed estimates and all counts are the same.
   bool keep_forward = true;
   bool keep_backward = true;
+  /// smooth() only: compute the smoothed sigma (SmootherResult::smoothed.sigma). When false that
+  /// member stays empty (0 columns) and the two-filter combination skips W = L^-1 P_f, the
+  /// triangular solve with 13 right-hand sides that only the sigma needs, and the output's
+  /// 14 doubles per epoch; the smoothed x is the same bit for bit (it never uses W). For callers
+  /// that need only the smoothed states, e.g. the wrong-fix detection smoothings. store_covariance
+  /// still computes W (the covariance is kept, only the sigma is not written).
+  bool smoothed_sigma = true;
 };
 
 /// Estimates of one filter over all epochs.

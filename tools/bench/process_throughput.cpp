@@ -1,7 +1,9 @@
 // process_throughput:
 //  1. epochs per second of forward filter + backward filter + two-filter smoother of the absolute
 //     model on one core, on synthetic observations shaped like a real run (ADC epochs at 50 Hz
-//     with odometer, cant, gauge, gradient; a GPS epoch every second) — best of 3;
+//     with odometer, cant, gauge, gradient and the wheel curvature, as processing/pipeline feeds
+//     them; a GPS epoch every second) — best of 3; then the same with the options that keep
+//     only the smoothed x;
 //  2. wall time and peak resident memory of `trolley-process run` on the run that
 //     `trolley-sim log config/scenarios/long-gps.toml` writes (the simulation is not timed).
 #include <sched.h>
@@ -36,11 +38,15 @@ std::vector<estimation::EpochObservations> synthetic(size_t n_epochs) {
     const double t = static_cast<double>(i) * 0.02;
     o.t = GpsTime::from_ns(1400000000LL * 1000000000LL + static_cast<int64_t>(i) * 20000000LL);
     const double l = v * t, phi = l / R;
-    o.mask = estimation::kObsOdometer | estimation::kObsCant | estimation::kObsGauge | estimation::kObsGradient;
+    o.mask = estimation::kObsOdometer | estimation::kObsCant | estimation::kObsGauge | estimation::kObsGradient |
+             estimation::kObsCurvature;
     o.odometer_m = l + 0.002 * g(rng);
     o.beta_rad = 0.05 + 0.0005 * g(rng);
     o.gauge_m = 1.435 + 0.0002 * g(rng);
     o.alpha_rad = 0.002 + 0.001 * g(rng);
+    // The wheels' curvature with a wheel-radius bias of 2e-4 /m and the pipeline's sigma (the
+    // default MeasurementNoise::curvature_per_m).
+    o.kappa_per_m = 1.0 / R + 2e-4 + 2e-4 * g(rng);
     if (i % 50 == 0) {
       o.mask |= estimation::kObsPosition | estimation::kObsHeight;
       o.E_m = 600000 + R * std::sin(phi) + 0.008 * g(rng);
@@ -78,6 +84,20 @@ int main(int argc, char** argv) {
   }
   std::printf("filter+smoother: %zu epochs in %.3f s = %.0f epochs/s on one core (target >= 1000000)%s\n", n, best,
               static_cast<double>(n) / best, ok ? "" : "  [smoother reported an error]");
+  // The same with the options of the pipeline's wrong-fix detection smoothings (processing/pipeline):
+  // neither filter's estimates kept, no smoothed sigma. Not the target figure; it shows what the
+  // options save (the first touch of the output columns is a good part of the default's time).
+  estimation::SmootherOptions lean;
+  lean.keep_forward = lean.keep_backward = lean.smoothed_sigma = false;
+  double best_lean = 1e300;
+  for (int rep = 0; rep < 3; ++rep) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto r = estimation::smooth(epochs, p, lean);
+    best_lean = std::min(best_lean, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    ok = ok && r.ok;
+  }
+  std::printf("filter+smoother, smoothed x only (keep_forward = keep_backward = smoothed_sigma = false): %.3f s = %.0f epochs/s\n",
+              best_lean, static_cast<double>(n) / best_lean);
   // Peak resident memory of this process so far: the input epochs plus one smoother run (each
   // repetition's result is freed before the next one starts).
   rusage self{};
