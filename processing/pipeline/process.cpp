@@ -603,8 +603,9 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
       // filter's estimates (their memory is a quarter of a long run's peak).
       opt.keep_backward = false;
       opt.keep_forward = out.with_raw && iter + 1 == n_iter;
-      estimation::SmootherOptions opt_detect = opt;
+      estimation::SmootherOptions opt_detect = opt;  // the detection reads the smoothed x only
       opt_detect.keep_forward = false;
+      opt_detect.smoothed_sigma = false;
       const bool detect = cfg.wrong_fix.enabled && iter + 1 == n_iter;
       if (!detect) {
         res = estimation::smooth(obs, cfg.filter, opt);
