@@ -56,8 +56,8 @@ constexpr int NR = N - 1;  // coupled states: all but the gauge (reduced indices
 // padding rows 13..15 are zero and stay zero (every kernel adds multiples of zero to them).
 constexpr int NS = 16;
 // Reduced index of each full state (-1: the gauge) and back.
-constexpr int kRed[N] = {0, 1, 2, 3, 4, 5, 6, 7, 8, -1, 9, 10, 11, 12};
-constexpr int kFull[NR] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 10, 11, 12, 13};
+constexpr int kRed[N] = {0, 1, 2, 3, 4, 5, 6, 7, 8, -1, 9, 10, 11, 12, 13};
+constexpr int kFull[NR] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 10, 11, 12, 13, 14};
 constexpr int red(State s) { return kRed[s]; }
 
 // Covariance of the 14 states: dense 13 x 13 block (column-major) of the coupled states and the
@@ -99,18 +99,19 @@ struct Sparse {
 // the wheel curvature bias's random walk (not in (5.78)).
 // The fixed pattern: rows (reduced) of each column in the order linearise adds them.
 constexpr int kGammaColumns = 8;
-constexpr int kGammaN[kGammaColumns] = {6, 4, 2, 1, 0, 2, 1, 1};
-constexpr int kGammaRow[kGammaColumns][6] = {{red(kEasting), red(kNorthing), red(kChainage), red(kSpeed), red(kAzimuth), red(kHeight)},
+constexpr int kGammaN[kGammaColumns] = {7, 4, 2, 2, 0, 2, 1, 1};
+constexpr int kGammaRow[kGammaColumns][7] = {{red(kEasting), red(kNorthing), red(kChainage), red(kSpeed), red(kAzimuth), red(kHeight),
+                                  red(kOdometerPath)},
                                  {red(kEasting), red(kNorthing), red(kAzimuth), red(kCurvature)},
                                  {red(kCantAngle), red(kCantRate)},
-                                 {red(kOdometerScale)},
+                                 {red(kOdometerScale), red(kOdometerPath)},
                                  {},
                                  {red(kHeight), red(kGradient)},
                                  {red(kGradientOffset)},
                                  {red(kCurvatureBias)}};
 struct SparseGamma {
   int n[kGammaColumns] = {};
-  double v[kGammaColumns][6];
+  double v[kGammaColumns][7];
   double q[kGammaColumns] = {};
   double gauge_v = 0.0;
   void add(int col, [[maybe_unused]] int row, double val) {
@@ -122,13 +123,14 @@ struct SparseGamma {
 
 // The fixed sparsity pattern of Phi - I (5.58)-(5.64) in reduced indices, in the order linearise
 // writes it: row, column.
-constexpr int kMEntries = 13;
+// The last two are the odometer path's (o += mu v dt, not in the thesis, see the header).
+constexpr int kMEntries = 15;
 constexpr int kMRow[kMEntries] = {red(kEasting),   red(kEasting),   red(kEasting),   red(kNorthing), red(kNorthing),
                                   red(kNorthing),  red(kChainage),  red(kAzimuth),   red(kAzimuth),  red(kCantAngle),
-                                  red(kCantAngle), red(kHeight),    red(kHeight)};
+                                  red(kCantAngle), red(kHeight),    red(kHeight),    red(kOdometerPath), red(kOdometerPath)};
 constexpr int kMCol[kMEntries] = {red(kSpeed),     red(kAzimuth),   red(kCurvature), red(kSpeed),    red(kAzimuth),
                                   red(kCurvature), red(kSpeed),     red(kSpeed),     red(kCurvature), red(kSpeed),
-                                  red(kCantRate),  red(kSpeed),     red(kGradient)};
+                                  red(kCantRate),  red(kSpeed),     red(kGradient),  red(kSpeed),    red(kOdometerScale)};
 // The entries (a, b) of M^2 in Phi^-1 - I = -M + M^2: pairs with col(a) = row(b), a-major.
 struct EntryPairs {
   int n = 0;
@@ -186,6 +188,7 @@ void linearise(const StateVector& x, double dt, const AbsoluteModelParams& p, Li
   f(kAzimuth) += kap * v * dt;                                 // (5.49)
   f(kCantAngle) += np * v * dt;                                // (5.51)
   f(kHeight) += v * sa * dt;                                   // (5.55)
+  f(kOdometerPath) += x(kOdometerScale) * v * dt;              // o' = mu v (replaces (5.67)'s mu (l - l0))
   if (f_only) return;
   Sparse& M = L.M;  // (5.58)-(5.64), in the order of kMRow / kMCol
   const double m[kMEntries] = {st * dt + v * kap * ct * dt2,
@@ -200,7 +203,9 @@ void linearise(const StateVector& x, double dt, const AbsoluteModelParams& p, Li
                                np * dt,
                                v * dt,
                                sa * dt,
-                               v * ca * dt};
+                               v * ca * dt,
+                               x(kOdometerScale) * dt,
+                               v * dt};
   M.n = 0;
   for (int e = 0; e < kMEntries; ++e) M.add(kMRow[e], kMCol[e], m[e]);
   // Gamma (re-derived (5.78), see header) and Q (5.76) scaled to the reference interval.
@@ -216,6 +221,7 @@ void linearise(const StateVector& x, double dt, const AbsoluteModelParams& p, Li
   G.add(0, red(kSpeed), dt);
   G.add(0, red(kAzimuth), 0.5 * kap * dt2);
   G.add(0, red(kHeight), 0.5 * sa * dt2);
+  G.add(0, red(kOdometerPath), 0.5 * x(kOdometerScale) * dt2);
   G.q[0] = q.tangential_accel_m_s2 * q.tangential_accel_m_s2 * scale;
   G.add(1, red(kEasting), ct * v * v * v * dt3 / 6.0);
   G.add(1, red(kNorthing), -st * v * v * v * dt3 / 6.0);
@@ -226,6 +232,7 @@ void linearise(const StateVector& x, double dt, const AbsoluteModelParams& p, Li
   G.add(2, red(kCantRate), vdt);
   G.q[2] = q.cant_second_derivative_rad_m2 * q.cant_second_derivative_rad_m2 * scale;
   G.add(3, red(kOdometerScale), vdt);
+  G.add(3, red(kOdometerPath), 0.5 * v * v * dt2);  // o gains the walk of mu over the step
   G.q[3] = p.fix_odometer_scale ? 0.0 : q.odometer_scale_rate_per_m * q.odometer_scale_rate_per_m * scale;
   G.gauge_v = vdt;  // zeta: s += v dt
   G.q[4] = q.gauge_rate_m_per_m * q.gauge_rate_m_per_m * scale;
@@ -271,9 +278,9 @@ template <int c>
   constexpr int n = kGammaN[c];
   const double q = G.q[c];
   if (q == 0.0) return;
-#pragma GCC unroll 6
+#pragma GCC unroll 7
   for (int a = 0; a < n; ++a)
-#pragma GCC unroll 6
+#pragma GCC unroll 7
     for (int b = 0; b < n; ++b) P.m[kGammaRow[c][a] + NS * kGammaRow[c][b]] += q * G.v[c][a] * G.v[c][b];
 }
 void add_process_noise(Cov& P, const SparseGamma& G) {
@@ -288,9 +295,9 @@ void add_process_noise(Cov& P, const SparseGamma& G) {
 }
 
 TROLLEY_HOT void symmetrise(Cov& P) {  // (5.30)-(5.31), in place
-#pragma GCC unroll 13
+#pragma GCC unroll 14
   for (int j = 0; j < NR; ++j)
-#pragma GCC unroll 13
+#pragma GCC unroll 14
     for (int i = 0; i < j; ++i) P(i, j) = P(j, i) = 0.5 * (P(i, j) + P(j, i));
 }
 void symmetrise(StateMatrix& P) {
@@ -341,9 +348,9 @@ double wrap_pi(double a) {
 inline double upper(const Cov& P, int i, int j) { return i <= j ? P(i, j) : P(j, i); }
 TROLLEY_HOT void mirror_upper(Cov& P) {
   double* __restrict m = P.m;
-#pragma GCC unroll 13
+#pragma GCC unroll 14
   for (int j = 0; j < NR; ++j)
-#pragma GCC unroll 13
+#pragma GCC unroll 14
     for (int i = 0; i < j; ++i) m[i * NS + j] = m[j * NS + i];
 }
 
@@ -390,7 +397,8 @@ TROLLEY_HOT void joseph_scalar(StateVector& x, Cov& P, const int* idx, const dou
   joseph_columns<0, 4, 4>(P, u, K, w, rK);
   joseph_columns<4, 8, 8>(P, u, K, w, rK);
   joseph_columns<8, 12, 12>(P, u, K, w, rK);
-  joseph_columns<12, 13, 16>(P, u, K, w, rK);
+  static_assert(NR > 12 && NR <= NS, "the blocks of four columns above assume 12 < NR <= 16");
+  joseph_columns<12, NR, NS>(P, u, K, w, rK);
 }
 
 // The same for the gauge observation (5.69), h = 1 on the gauge alone: only the scalar changes.
@@ -475,8 +483,10 @@ void scalar_group(UpdateContext& c, StateVector& x, Cov& P, uint8_t bit, const i
   else joseph_scalar(x, P, idx, h, nh, innov, r, s);
 }
 
-void update_epoch(UpdateContext& c, const EpochObservations& o, StateVector& x, Cov& P, const StateVector* ref,
-                  uint8_t& used, uint8_t& rejected) {
+// Every observation is linear in the state (the odometer since the path state o): no
+// linearisation reference is needed.
+void update_epoch(UpdateContext& c, const EpochObservations& o, StateVector& x, Cov& P, uint8_t& used,
+                  uint8_t& rejected) {
   const AbsoluteModelParams& p = *c.p;
   used = rejected = 0;
   // Position block (5.65), (5.66), (5.70) with the covariance (5.74).
@@ -549,15 +559,13 @@ void update_epoch(UpdateContext& c, const EpochObservations& o, StateVector& x, 
       }
     }
   }
-  // Odometer (5.67): l_odo = l0 + mu (l - l0), linearised at the estimate or the reference.
+  // Odometer: l_odo = l0 + o, o the odometer path state (for a constant mu the thesis's (5.67)
+  // l_odo = l0 + mu (l - l0); see the header). Linear.
   if (o.mask & kObsOdometer) {
-    const StateVector& lp = ref ? *ref : x;
-    const int idx[2] = {red(kChainage), red(kOdometerScale)};
-    const double h[2] = {lp(kOdometerScale), lp(kChainage) - c.l0};
-    double pred = c.l0 + lp(kOdometerScale) * (lp(kChainage) - c.l0);
-    if (ref) pred += h[0] * (x(kChainage) - lp(kChainage)) + h[1] * (x(kOdometerScale) - lp(kOdometerScale));
+    const int idx[1] = {red(kOdometerPath)};
+    const double h[1] = {1.0};
     const double sg = o.sigma_odometer_m > 0 ? o.sigma_odometer_m : p.noise.odometer_m;
-    scalar_group(c, x, P, kObsOdometer, idx, h, 2, o.odometer_m - pred, sg, used, rejected);
+    scalar_group(c, x, P, kObsOdometer, idx, h, 1, o.odometer_m - (c.l0 + x(kOdometerPath)), sg, used, rejected);
   }
   if (o.mask & kObsCant) {  // (5.68)
     const int idx[1] = {red(kCantAngle)};
@@ -763,7 +771,7 @@ void backward_epoch(const Runner& R, UpdateContext& ctx, std::size_t k, StateVec
     hold(P, R.p);
   }
   if (pred_x) *pred_x = x, *pred_P = P;
-  update_epoch(ctx, R.e[k], x, P, R.ref(k), used, rejected);
+  update_epoch(ctx, R.e[k], x, P, used, rejected);
   hold(P, R.p);
 }
 
@@ -818,7 +826,7 @@ const char* state_name(int i) {
   static const char* const names[N] = {"E_m",     "N_m",          "chainage_m", "speed_m_s", "azimuth_rad",
                                        "curvature_per_m", "cant_angle_rad", "cant_rate_rad_per_m",
                                        "odometer_scale", "gauge_m", "H_m", "gradient_rad", "gradient_offset_rad",
-                                       "curvature_bias_per_m"};
+                                       "curvature_bias_per_m", "odometer_path_m"};
   return i >= 0 && i < N ? names[i] : "?";
 }
 
@@ -839,7 +847,7 @@ std::size_t FilterStats::total_rejected() const {
 
 StateSigma default_initial_sigma() {
   StateSigma s;
-  s << 1.0, 1.0, 0.01, 0.5, 0.1, 0.01, 0.01, 0.001, 1e-3, 0.01, 1.0, 0.01, 0.005, 1e-3;
+  s << 1.0, 1.0, 0.01, 0.5, 0.1, 0.01, 0.01, 0.001, 1e-3, 0.01, 1.0, 0.01, 0.005, 1e-3, 0.01;
   return s;
 }
 
@@ -882,6 +890,7 @@ StateVector initial_state_from_data(std::span<const EpochObservations> e, const 
       if (dl >= 1.0 && dts > 0) { v = dl / dts / p.odometer_scale; break; }
     }
     x(kChainage) = l0 + (at(io).odometer_m - l0) / p.odometer_scale;
+    x(kOdometerPath) = at(io).odometer_m - l0;
   }
   // Position, height, azimuth.
   std::size_t ip = n;
@@ -937,7 +946,7 @@ SmootherResult forward_filter(std::span<const EpochObservations> e, const Absolu
       if (dt > 0.0) predict_forward(x, P, dt, p, R.ref(k - 1), L);
       hold(P, p);
     }
-    update_epoch(ctx, e[k], x, P, R.ref(k), res.forward_used[k], res.forward_rejected[k]);
+    update_epoch(ctx, e[k], x, P, res.forward_used[k], res.forward_rejected[k]);
     hold(P, p);
     res.forward.x.col(static_cast<Eigen::Index>(k)) = x;
     write_sigma(P, res.forward.sigma.col(static_cast<Eigen::Index>(k)).data());
@@ -1103,7 +1112,7 @@ SmootherResult smooth(std::span<const EpochObservations> e, const AbsoluteModelP
       hold(P, p);
     }
     if (rts) fx_pred[k] = x, fP_pred[k] = to_full(P);
-    update_epoch(ctx, e[k], x, P, R.ref(k), res.forward_used[k], res.forward_rejected[k]);
+    update_epoch(ctx, e[k], x, P, res.forward_used[k], res.forward_rejected[k]);
     hold(P, p);
     const auto kk = static_cast<Eigen::Index>(k);
     if (opt.keep_forward) {

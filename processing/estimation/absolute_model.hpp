@@ -12,18 +12,25 @@
 //   5 kappa   curvature, 1/m (positive = right turn)    12 alpha0 gradient sensor zero offset, rad
 //   6 beta    transversal inclination, rad (positive right-down; cant = base * sin beta)
 //  13 b_kappa bias of the wheel curvature observation, 1/m (not in the thesis, see below)
+//  14 o       odometer path since the pass's first odometer reading, m (not in the thesis, below)
 // State transition (5.44)-(5.57) (a circle with uniform speed in plan, a straight inclined line in
 // elevation), its Jacobian (5.58)-(5.64), observations (5.65)-(5.71):
-//   E, N, H of the centre line (GPS after (5.19)); l_odo = l_0 + mu (l - l_0); beta; s;
-//   alpha_incl = alpha - alpha0.
+//   E, N, H of the centre line (GPS after (5.19)); l_odo = l_0 + o (see below); beta; s;
+//   alpha_incl = alpha - alpha0; o' = mu v.
+// The odometer: (5.67) reads l_odo = l_0 + mu (l - l_0), i.e. mu scales the whole path since l_0.
+// With mu walking (nu), a change of mu there rescales every metre already rolled: 5 km into
+// long-gps, mu's walk over a 60 s bridge moved the predicted odometer by metres, and the bridged
+// along-track position was 0.4 m (smoother) / 10 m (forward filter) off. Here the odometer path o
+// is a state that integrates the current scale, o' = mu v, and the odometer observes it directly;
+// for a constant mu the two models are the same (o = mu (l - l_0)).
 // Process noise (5.75)-(5.78): w = (a_t, dkappa, o, nu, zeta, kappa_v, eta) through Gamma. The
 // printed Gamma (5.78) is garbled in the source text (14 x 8); the one used here is re-derived from
 // the same higher-order expansion (2.16): columns
 //   a_t:     E,N += 1/2 dt^2 (sin tau, cos tau), l += 1/2 dt^2, v += dt, tau += 1/2 kappa dt^2,
-//            H += 1/2 sin(alpha) dt^2
+//            H += 1/2 sin(alpha) dt^2, o += 1/2 mu dt^2
 //   dkappa:  E,N += 1/6 v^3 dt^3 (cos tau, -sin tau), tau += 1/2 v^2 dt^2, kappa += v dt
 //   o:       beta += 1/2 v^2 dt^2, n' += v dt
-//   nu:      mu += v dt;  zeta: s += v dt;  eta: alpha0 += v dt
+//   nu:      mu += v dt, o += 1/2 v^2 dt^2;  zeta: s += v dt;  eta: alpha0 += v dt
 //   kappa_v: H += 1/2 v^2 cos(alpha) dt^2, alpha += v dt
 //   b_kappa: a random walk in path length, variance sigma^2 |v dt| per epoch (not scaled, below)
 // The wheel curvature (kObsCurvature) observes kappa + b_kappa: the two measuring wheels give the
@@ -87,7 +94,7 @@
 
 namespace trolley::estimation {
 
-inline constexpr int kStateCount = 14;
+inline constexpr int kStateCount = 15;
 using StateVector = Eigen::Matrix<double, kStateCount, 1>;
 using StateMatrix = Eigen::Matrix<double, kStateCount, kStateCount>;
 /// One column per epoch, one row per state: row(kGauge) is the gauge column over time.
@@ -109,6 +116,7 @@ enum State : int {
   kGradient = 11,       ///< alpha, rad
   kGradientOffset = 12, ///< alpha0, rad
   kCurvatureBias = 13,  ///< b_kappa, 1/m: wheel curvature minus track curvature (kObsCurvature)
+  kOdometerPath = 14,   ///< o, m: what the odometer has rolled since its first reading (integral of mu dl)
 };
 
 /// Short column names of the states, in order (for products and diagnostics).
@@ -118,7 +126,7 @@ enum State : int {
 enum ObservationBits : uint8_t {
   kObsPosition = 1 << 0,   ///< E, N of the centre line (covariance var_E, var_N, cov_EN)
   kObsHeight = 1 << 1,     ///< H of the centre line (var_H; cov_EH, cov_NH when with position)
-  kObsOdometer = 1 << 2,   ///< odometer path l_odo (5.67)
+  kObsOdometer = 1 << 2,   ///< odometer path l_odo (5.67), as l_0 + o, as l_0 + o
   kObsCant = 1 << 3,       ///< beta from the cross inclinometer (5.68)
   kObsGauge = 1 << 4,      ///< track gauge (5.69)
   kObsGradient = 1 << 5,   ///< alpha reading of the long inclinometer (5.71)
@@ -167,11 +175,13 @@ struct ProcessNoise {
   double tangential_accel_m_s2 = 0.1;
   double curvature_rate_per_m2 = 0.001;      ///< dkappa (5.77), modified normal jerk
   double cant_second_derivative_rad_m2 = 1e-4;  ///< o
-  /// nu. Table 6-3 has 1e-3; here 1e-4: with 1e-3 the scale may walk 1.2e-3 per sqrt(s) at walking
-  /// speed, and wherever fixes are missing (a wrong fix left out, an outage) the chainage drifts
-  /// by centimetres -- 45 mm RMS, 80 mm at worst over the 20 s of short-gps's excluded wrong fix,
-  /// against 3 mm with 1e-4 (tools/bench/accuracy, along-track). The wheels' radii change with
-  /// dirt by about 1e-5 per sqrt(m); 1e-4 leaves room for wear and a wet rail.
+  /// nu. Table 6-3 has 1e-3 (per reference interval: 1.2e-3 per sqrt(s) at walking speed); here
+  /// 1e-4, still ten times what wheel dirt does (about 1e-5 per sqrt(m)). With 1e-3 a 60 s outage
+  /// 1.8 km into a run is bridged by the smoother to 6 mm along-track but with a sigma of 58 mm,
+  /// and the forward filter drifts by 0.12 m (1e-4: 10 mm, sigma 13 mm, forward 13 mm; test
+  /// OdometerBridgesAnOutageFarFromTheStart); with
+  /// the thesis's (5.67) instead of the odometer path state it also moved the smoothed chainage
+  /// by decimetres (long-gps). See tools/bench/accuracy, along-track.
   double odometer_scale_rate_per_m = 1e-4;
   double gauge_rate_m_per_m = 0.001;         ///< zeta
   double vertical_curvature_per_m = 0.001;   ///< kappa_v
@@ -204,7 +214,7 @@ using StateSigma = StateVector;
 /// Default a-priori sigma of the forward filter's first state (set from the first observations):
 /// E,N,H 1 m, l 0.01 m, v 0.5 m/s, tau 0.1 rad, kappa 0.01 1/m, beta 0.01 rad, n' 0.001 rad/m,
 /// mu 1e-3, s 0.01 m, alpha 0.01 rad, alpha0 0.005 rad, b_kappa 1e-3 1/m (wheel radii calibrated
-/// to 1e-3 relative read as up to 1e-3 / 1.435 /m of curvature).
+/// to 1e-3 relative read as up to 1e-3 / 1.435 /m of curvature), o 0.01 m.
 [[nodiscard]] StateSigma default_initial_sigma();
 /// Default diffuse prior of the backward filter when it is linearised about a reference (then it
 /// is a linear filter): 1000 x the initial sigma. The prior's information leaks into the smoother
@@ -214,7 +224,7 @@ using StateSigma = StateVector;
 /// Default prior of the backward filter as an EKF (no reference): diffuse in the states that
 /// enter the model linearly, the initial sigma in speed, azimuth, curvature, cant rate and
 /// odometer scale. Those five enter through sin, cos and products (v sin tau, v^2 kappa, n' v,
-/// mu (l - l0)): diffuse, the first fixes of a backward start at standstill (where tau and kappa
+/// mu v; before the odometer path state, mu (l - l0)): diffuse, the first fixes of a backward start at standstill (where tau and kappa
 /// are not observable) throw the EKF onto a wrong branch -- curvature 50 /m, then kilometres off
 /// once the trolley moves -- and at the end of a 10 km pass mu (l - l0) with mu and l both
 /// diffuse linearises 10 m wrong (long-gps did both).

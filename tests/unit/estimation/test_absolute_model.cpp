@@ -132,8 +132,12 @@ TEST(AbsoluteModel, RtsAndTwoFilterSmootherAgreeOnLinearisedModel) {
   // As an EKF (no reference) the backward filter starts with a weak prior on v, tau, kappa, n'
   // (default_backward_ekf_sigma), which the combination counts twice: a small fraction of sigma,
   // largest in the last seconds where the backward filter has little data of its own.
+  // The reference start is diffuse in all but speed and odometer scale: the odometer path's
+  // o' = mu v is bilinear in those two, and from a diffuse start in both the first linearisations
+  // are meaningless (27 sigma off at the end of this run).
   AbsoluteModelParams p_diffuse = p;
   p_diffuse.backward_ekf_sigma = p.diffuse_sigma;
+  for (int s : {static_cast<int>(kSpeed), static_cast<int>(kOdometerScale)}) p_diffuse.backward_ekf_sigma(s) = p.backward_ekf_sigma(s);
   const SmootherResult d = smooth(e, p_diffuse);
   ASSERT_TRUE(d.ok);
   double worst_leak = 0, worst_leak_inside = 0;
@@ -145,10 +149,11 @@ TEST(AbsoluteModel, RtsAndTwoFilterSmootherAgreeOnLinearisedModel) {
     }
   std::printf("EKF backward prior vs diffuse: worst %.2e sigma, %.2e sigma > 10 s before the end\n", worst_leak,
               worst_leak_inside);
-  // Measured 0.31 / 0.009 sigma: in the last seconds the two EKF runs also linearise about
-  // different estimates. Products come from a pass about a reference (diffuse start, exact).
+  // Measured 0.052 / 0.044 sigma (the odometer scale, 10 s before the end): the two EKF runs also
+  // linearise about different estimates. Products come from a pass about a reference (diffuse
+  // start, exact).
   EXPECT_LT(worst_leak, 0.5);
-  EXPECT_LT(worst_leak_inside, 0.02);
+  EXPECT_LT(worst_leak_inside, 0.1);
   // The EKF pair differs by more: the EKF's forward and backward passes linearise at different
   // estimates (and Gamma, Q depend on the estimated speed), the RTS pass only at the forward one.
   // In the last seconds the backward EKF still runs on its diffuse start, so the comparison skips
@@ -430,6 +435,44 @@ TEST(AbsoluteModel, SmootherIsAccurateAndConsistentOnSyntheticTrack) {
   EXPECT_EQ(r.forward_stats.epochs, e.size());
 }
 
+// A 60 s outage 1.8 km into a run (a bridge): the odometer bridges it along-track. With the
+// thesis's (5.67), l_odo = l0 + mu (l - l0), mu's walk over the outage rescaled all 1.8 km rolled
+// so far (1e-3 per sqrt(s) of walk: metres), and the smoothed chainage in the outage was off by
+// decimetres; with the odometer path state o' = mu v only the metres rolled in the outage count.
+TEST(AbsoluteModel, OdometerBridgesAnOutageFarFromTheStart) {
+  const SyntheticTrack track(2500.0);
+  const SimNoise nz;
+  std::vector<TruthEpoch> truth;
+  auto e = test::simulate(track, test::uniform_times(2000.0, 0.2), 5, nz, truth);
+  auto in_outage = [&](std::size_t k) { return truth[k].t_s >= 1500.0 && truth[k].t_s < 1560.0; };
+  for (std::size_t k = 0; k < e.size(); ++k)
+    if (in_outage(k)) e[k].mask &= static_cast<uint8_t>(~(kObsPosition | kObsHeight));
+  SmootherOptions cov;
+  cov.store_covariance = true;
+  const SmootherResult r = smooth(e, test::params_for(nz), cov);
+  ASSERT_TRUE(r.ok) << r.error;
+  Rms along, along_fwd;
+  double worst_sigma = 0;
+  for (std::size_t k = 0; k < e.size(); ++k) {
+    if (!in_outage(k)) continue;
+    const auto kk = static_cast<Eigen::Index>(k);
+    const double st = std::sin(truth[k].tau), ct = std::cos(truth[k].tau);
+    along.add((r.smoothed.x(kEasting, kk) - truth[k].E) * st + (r.smoothed.x(kNorthing, kk) - truth[k].N) * ct);
+    along_fwd.add((r.forward.x(kEasting, kk) - truth[k].E) * st + (r.forward.x(kNorthing, kk) - truth[k].N) * ct);
+    const StateMatrix& C = r.smoothed_covariance[k];
+    const double var_along = st * st * C(kEasting, kEasting) + 2 * st * ct * C(kEasting, kNorthing) + ct * ct * C(kNorthing, kNorthing);
+    worst_sigma = std::max(worst_sigma, std::sqrt(var_along));
+  }
+  std::printf("along-track in the outage: smoother %.1f mm, forward %.1f mm RMS; smoothed sigma up to %.1f mm\n",
+              1e3 * along.value(), 1e3 * along_fwd.value(), 1e3 * worst_sigma);
+  // Measured: smoother 10 mm RMS with a sigma of up to 13 mm, forward 13 mm (with Table 6-3's
+  // nu = 1e-3: 6 mm with a sigma of 58 mm, forward 0.12 m). The bounds are 2-3 x those; the old
+  // model's rescaled 1.8 km shows as decimetres.
+  EXPECT_LT(along.value(), 0.03);
+  EXPECT_LT(along_fwd.value(), 0.04);
+  EXPECT_LT(worst_sigma, 0.04);
+}
+
 // A GPS outage is bridged by odometer and inclinations: sigma grows honestly inside it, the
 // errors stay within it, and the gap is marked.
 TEST(AbsoluteModel, GpsOutageIsBridgedWithGrowingSigma) {
@@ -669,6 +712,7 @@ Step linearise(const Vec& x, double dt, const AbsoluteModelParams& p) {
   s.f(kAzimuth) += kap * vdt;
   s.f(kCantAngle) += np * vdt;
   s.f(kHeight) += v * sa * dt;
+  s.f(kOdometerPath) += x(kOdometerScale) * vdt;
   Mat& F = s.Phi;
   F.setIdentity();
   F(kEasting, kSpeed) = st * dt + v * kap * ct * dt2;
@@ -684,13 +728,16 @@ Step linearise(const Vec& x, double dt, const AbsoluteModelParams& p) {
   F(kCantAngle, kCantRate) = vdt;
   F(kHeight, kSpeed) = sa * dt;
   F(kHeight, kGradient) = v * ca * dt;
+  F(kOdometerPath, kSpeed) = x(kOdometerScale) * dt;
+  F(kOdometerPath, kOdometerScale) = vdt;
   Eigen::Matrix<double, kStateCount, 8> G = Eigen::Matrix<double, kStateCount, 8>::Zero();
   G(kEasting, 0) = 0.5 * st * dt2, G(kNorthing, 0) = 0.5 * ct * dt2, G(kChainage, 0) = 0.5 * dt2;
   G(kSpeed, 0) = dt, G(kAzimuth, 0) = 0.5 * kap * dt2, G(kHeight, 0) = 0.5 * sa * dt2;
+  G(kOdometerPath, 0) = 0.5 * x(kOdometerScale) * dt2;
   G(kEasting, 1) = ct * v * v * v * dt3 / 6.0, G(kNorthing, 1) = -st * v * v * v * dt3 / 6.0;
   G(kAzimuth, 1) = 0.5 * v * v * dt2, G(kCurvature, 1) = vdt;
   G(kCantAngle, 2) = 0.5 * v * v * dt2, G(kCantRate, 2) = vdt;
-  G(kOdometerScale, 3) = vdt;
+  G(kOdometerScale, 3) = vdt, G(kOdometerPath, 3) = 0.5 * v * v * dt2;
   G(kGauge, 4) = vdt;
   G(kHeight, 5) = 0.5 * v * v * ca * dt2, G(kGradient, 5) = vdt;
   G(kGradientOffset, 6) = vdt;
@@ -726,8 +773,8 @@ void scalar(Vec& x, Mat& P, std::initializer_list<std::pair<int, double>> h, dou
   joseph<1>(x, P, H, Eigen::Matrix<double, 1, 1>(nu), Eigen::Matrix<double, 1, 1>(sigma * sigma));
 }
 
-// ref: the linearisation reference at this epoch (nullptr: the running estimate, an EKF).
-void update(Vec& x, Mat& P, const EpochObservations& o, const AbsoluteModelParams& p, double l0, const Vec* ref) {
+// Every observation is linear in the state: no linearisation reference is needed here.
+void update(Vec& x, Mat& P, const EpochObservations& o, const AbsoluteModelParams& p, double l0) {
   if (o.mask & kObsPosition) {  // E, N, H jointly with (5.74) (the test data has all three)
     Eigen::Matrix<double, 3, kStateCount> H = Eigen::Matrix<double, 3, kStateCount>::Zero();
     H(0, kEasting) = H(1, kNorthing) = H(2, kHeight) = 1.0;
@@ -737,12 +784,8 @@ void update(Vec& x, Mat& P, const EpochObservations& o, const AbsoluteModelParam
     joseph<3>(x, P, H, nu, R);
   }
   auto sg = [](double given, double dflt) { return given > 0 ? given : dflt; };
-  if (o.mask & kObsOdometer) {
-    const Vec& lp = ref ? *ref : x;
-    const double mu = lp(kOdometerScale), dl = lp(kChainage) - l0;
-    const double pred = l0 + mu * dl + mu * (x(kChainage) - lp(kChainage)) + dl * (x(kOdometerScale) - mu);
-    scalar(x, P, {{kChainage, mu}, {kOdometerScale, dl}}, o.odometer_m - pred, sg(o.sigma_odometer_m, p.noise.odometer_m));
-  }
+  if (o.mask & kObsOdometer)  // l_odo = l0 + o, linear (no reference needed)
+    scalar(x, P, {{kOdometerPath, 1.0}}, o.odometer_m - l0 - x(kOdometerPath), sg(o.sigma_odometer_m, p.noise.odometer_m));
   if (o.mask & kObsCant)
     scalar(x, P, {{kCantAngle, 1.0}}, o.beta_rad - x(kCantAngle), sg(o.sigma_beta_rad, p.noise.beta_rad));
   if (o.mask & kObsGauge) scalar(x, P, {{kGauge, 1.0}}, o.gauge_m - x(kGauge), sg(o.sigma_gauge_m, p.noise.gauge_m));
@@ -798,7 +841,7 @@ Result smooth(const std::vector<EpochObservations>& e, const AbsoluteModelParams
       symmetrise(P);
     }
     xb_pred[ku] = x, Pb_pred[ku] = P;
-    update(x, P, e[ku], p, l0, lin ? &ref[ku] : nullptr);
+    update(x, P, e[ku], p, l0);
     r.backward.x.col(k) = x, r.backward.sigma.col(k) = sigma(P);
   }
   x = x0f;
@@ -812,7 +855,7 @@ Result smooth(const std::vector<EpochObservations>& e, const AbsoluteModelParams
       P = s.Phi * P * s.Phi.transpose() + s.GQG;
       symmetrise(P);
     }
-    update(x, P, e[ku], p, l0, lin ? &ref[ku] : nullptr);
+    update(x, P, e[ku], p, l0);
     r.forward.x.col(k) = x, r.forward.sigma.col(k) = sigma(P);
     // Two-filter combination with the backward prediction: x + P (P + Pb)^-1 (xb - x), P - P (P + Pb)^-1 P.
     const Eigen::LLT<Mat> llt(P + Pb_pred[ku]);
