@@ -1,18 +1,19 @@
-// trolley::estimation — the absolute model (thesis 5.4.3, 13 states + the wheel curvature bias):
-// EKF forward and backward filters, two-filter and RTS smoothers. See absolute_model.hpp for the equations and deviations.
+// trolley::estimation — the absolute model (thesis 5.4.3, 13 states + the wheel curvature bias +
+// the odometer path): EKF forward and backward filters, two-filter and RTS smoothers. See
+// absolute_model.hpp for the equations and deviations.
 //
 // Implementation notes (performance, issue 7):
 // - The gauge s (state 9) is structurally uncoupled: Phi (5.58) has no entry in its row or column,
 //   Gamma's zeta column touches only it, its observation (5.69) only it. Its covariance row and
 //   column therefore stay exactly zero off the diagonal, and the filters carry it as a scalar next
-//   to a dense 13 x 13 covariance of the other states (Cov), stored column-major with a column
-//   stride of 16 doubles (whole AVX2 / AVX-512 vectors; the 3 padding rows are zero). Every
-//   operation on the 13 x 13 block is the one on the 14 x 14 matrix with the zero terms left out;
+//   to a dense 14 x 14 covariance of the other states (Cov), stored column-major with a column
+//   stride of 16 doubles (whole AVX2 / AVX-512 vectors; the 2 padding rows are zero). Every
+//   operation on the 14 x 14 block is the one on the 15 x 15 matrix with the zero terms left out;
 //   since session 3 the kernels contract products into FMAs, reorder sums and evaluate the Joseph
 //   update on the upper triangle only, so the numbers equal the plain evaluation to rounding (test
 //   FiltersAndSmootherMatchDenseReference compares with a dense Eigen reference).
 // - The two-filter smoother needs the backward prediction at every epoch. Instead of storing it
-//   (105 doubles per epoch: 450 MB for 3 h at 50 Hz), the backward pass keeps a checkpoint (state,
+//   (120 doubles per epoch: 520 MB for 3 h at 50 Hz), the backward pass keeps a checkpoint (state,
 //   covariance, gate counters) every kBlock epochs and the forward pass recomputes one block of
 //   backward predictions at a time from it. The backward filter is deterministic, so the
 //   recomputed predictions are the stored ones exactly.
@@ -40,7 +41,7 @@ constexpr int N = kStateCount;
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// Hot 13 x 13 kernels get AVX-512 and AVX2 + FMA clones next to the portable one (chosen at load
+// Hot 14 x 14 kernels get AVX-512 and AVX2 + FMA clones next to the portable one (chosen at load
 // time). The clones contract a * b + c into FMAs where the portable one rounds twice: results agree
 // to rounding, not bit for bit (test FiltersAndSmootherMatchDenseReference bounds the difference).
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
@@ -60,7 +61,7 @@ constexpr int kRed[N] = {0, 1, 2, 3, 4, 5, 6, 7, 8, -1, 9, 10, 11, 12, 13};
 constexpr int kFull[NR] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 10, 11, 12, 13, 14};
 constexpr int red(State s) { return kRed[s]; }
 
-// Covariance of the 14 states: dense 13 x 13 block (column-major) of the coupled states and the
+// Covariance of the 15 states: dense 14 x 14 block (column-major) of the coupled states and the
 // gauge variance; the gauge's covariances with the others are zero by construction.
 struct Cov {
   alignas(64) double m[NR * NS];
@@ -341,7 +342,7 @@ double wrap_pi(double a) {
 
 // ---- measurement updates ---------------------------------------------------------------------
 
-// Within the measurement update of one epoch only the upper triangle of the 13 x 13 block is kept
+// Within the measurement update of one epoch only the upper triangle of the 14 x 14 block is kept
 // current (Joseph updates write it, everything in between reads it through `upper`); the lower
 // triangle is restored by mirror_upper at the end of the epoch's update, before anything reads
 // whole rows or columns again.
@@ -967,7 +968,7 @@ namespace {
 // x_s would then depend on whether sigma is wanted; this way it does not
 // (SmootherOptions::smoothed_sigma). W is computed only when ss or Ps is given (the sigma /
 // covariance are written there). Writes x_s always. Returns false when A is not positive
-// definite (then nothing is written). Small fixed-size loops: at 13 x 13 the kernel is bound by
+// definite (then nothing is written). Small fixed-size loops: at 14 x 14 the kernel is bound by
 // the latency of its chain of pivots, which L D L^T shortens by the square root.
 TROLLEY_HOT bool combine(const StateVector& x, const Cov& P, const StateVector& xb, const Cov& Pb, const AbsoluteModelParams& p,
              double* __restrict xs, double* __restrict ss, StateMatrix* Ps) {

@@ -1,7 +1,7 @@
 #pragma once
 // The absolute model: the thesis's 13-state extended Kalman filter of the trolley's motion on the
-// track plus one state of our own (the wheels' curvature bias), with forward filter, backward filter
-// and smoothers; thesis 5.4.1-5.4.3, equations (5.23)-(5.78).
+// track plus two states of our own (the wheels' curvature bias, the odometer path), with forward
+// filter, backward filter and smoothers; thesis 5.4.1-5.4.3, equations (5.23)-(5.78).
 //
 // State (5.43), units SI, frames as in processing/models/reduction.hpp:
 //   0 E (Y)   easting of the track centre line, m        7 n'  change of beta per chainage, rad/m
@@ -73,14 +73,14 @@
 // Holding parameters (5.4.3): `fix_odometer_scale` / `fix_gradient_offset` keep mu / alpha0 at the
 // given values with zero variance (rows and columns of P stay zero; their sigma reads 0).
 //
-// Performance: the gauge is carried as a scalar beside a dense 13 x 13 covariance of the other
+// Performance: the gauge is carried as a scalar beside a dense 14 x 14 covariance of the other
 // states (it is structurally uncoupled, see absolute_model.cpp), the fixed sparsity of Phi and
 // Gamma is exploited, no allocation per epoch (outputs are allocated once up front). The
 // two-filter smoother does not store the backward predictions: it keeps a checkpoint of the
 // backward filter every 256 epochs and recomputes one block of predictions at a time (identical
-// numbers; costs a second backward pass, saves 105 + 14 doubles per epoch). The kernels use FMA
+// numbers; costs a second backward pass, saves 120 + 15 doubles per epoch). The kernels use FMA
 // (AVX2 / AVX-512 clones chosen at load time), reordered sums, upper-triangle Joseph updates and
-// an L D L^T combination: results equal a plain dense 14 x 14 evaluation of the same equations to
+// an L D L^T combination: results equal a plain dense 15 x 15 evaluation of the same equations to
 // rounding, not bit for bit (test FiltersAndSmootherMatchDenseReference: forward within 1e-9, the
 // diffusely started backward filter and the smoother within 1e-6 of sigma).
 #include <Eigen/Core>

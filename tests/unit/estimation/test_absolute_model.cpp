@@ -683,7 +683,7 @@ TEST(AbsoluteModel, HeightAloneHasItsOwnInnovationStatistics) {
 //
 // The filters' kernels exploit structure (the uncoupled gauge, the sparsity of Phi and Gamma,
 // upper-triangle Joseph updates, padded strides, FMA contraction, reordered sums). The reference
-// below evaluates the same equations in the plainest way, on dense 14 x 14 Eigen matrices: EKF
+// below evaluates the same equations in the plainest way, on dense 15 x 15 Eigen matrices: EKF
 // prediction x = f(x), P = Phi P Phi^T + Gamma Q Gamma^T, (5.30); backward prediction by one
 // Newton step on f with Phi^-1 from a dense inverse, P = Phi^-1 (P + Gamma Q Gamma^T) Phi^-T;
 // Joseph updates (5.29) with the GPS block as ONE joint 3-dimensional update (the filter
