@@ -603,6 +603,7 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
       // filter's estimates (their memory is a quarter of a long run's peak).
       opt.keep_backward = false;
       opt.keep_forward = out.with_raw && iter + 1 == n_iter;
+      opt.smoothed_sigma = iter + 1 == n_iter;  // an earlier iteration serves as reference only (x)
       estimation::SmootherOptions opt_detect = opt;  // the detection reads the smoothed x only
       opt_detect.keep_forward = false;
       opt_detect.smoothed_sigma = false;
