@@ -126,7 +126,7 @@ enum State : int {
 enum ObservationBits : uint8_t {
   kObsPosition = 1 << 0,   ///< E, N of the centre line (covariance var_E, var_N, cov_EN)
   kObsHeight = 1 << 1,     ///< H of the centre line (var_H; cov_EH, cov_NH when with position)
-  kObsOdometer = 1 << 2,   ///< odometer path l_odo (5.67), as l_0 + o, as l_0 + o
+  kObsOdometer = 1 << 2,   ///< odometer path l_odo (5.67), as l_0 + o
   kObsCant = 1 << 3,       ///< beta from the cross inclinometer (5.68)
   kObsGauge = 1 << 4,      ///< track gauge (5.69)
   kObsGradient = 1 << 5,   ///< alpha reading of the long inclinometer (5.71)
@@ -224,14 +224,14 @@ using StateSigma = StateVector;
 /// Default prior of the backward filter as an EKF (no reference): diffuse in the states that
 /// enter the model linearly, the initial sigma in speed, azimuth, curvature, cant rate and
 /// odometer scale. Those five enter through sin, cos and products (v sin tau, v^2 kappa, n' v,
-/// mu v; before the odometer path state, mu (l - l0)): diffuse, the first fixes of a backward start at standstill (where tau and kappa
-/// are not observable) throw the EKF onto a wrong branch -- curvature 50 /m, then kilometres off
-/// once the trolley moves -- and at the end of a 10 km pass mu (l - l0) with mu and l both
-/// diffuse linearises 10 m wrong (long-gps did both).
-/// The two-filter combination counts this prior twice: against a diffuse EKF start the smoothed
-/// states move by 0.3 sigma in the last seconds of a run and < 0.01 sigma elsewhere (test
-/// RtsAndTwoFilterSmootherAgreeOnLinearisedModel). A pass linearised about a reference (the
-/// pipeline's last iteration) starts diffuse and is exact.
+/// mu v): diffuse, the first fixes of a backward start at standstill (where tau and kappa are not
+/// observable) throw the EKF onto a wrong branch -- curvature 50 /m, then kilometres off once the
+/// trolley moves -- and with (5.67)'s mu (l - l0) at the end of a 10 km pass, mu and l both
+/// diffuse linearised 10 m wrong (long-gps did both).
+/// The two-filter combination counts this prior twice: against a start diffuse in all but v and
+/// mu the smoothed states move by 0.05 sigma in the last seconds of a run and 0.04 sigma 10 s
+/// before its end (test RtsAndTwoFilterSmootherAgreeOnLinearisedModel). A pass linearised about a
+/// reference (the pipeline's last iteration) starts diffuse and is exact.
 [[nodiscard]] StateSigma default_backward_ekf_sigma();
 
 struct AbsoluteModelParams {
