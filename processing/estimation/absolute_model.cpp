@@ -1129,7 +1129,8 @@ SmootherResult smooth(std::span<const EpochObservations> e, const AbsoluteModelP
     StateMatrix* Ps = opt.store_covariance ? &res.smoothed_covariance[k] : nullptr;
     double* ss = opt.smoothed_sigma ? res.smoothed.sigma.col(kk).data() : nullptr;
     if (!combine(x, P, bx[kb], bP[kb], p, res.smoothed.x.col(kk).data(), ss, Ps)) {
-      // cannot happen for PD covariances; keep the forward estimate
+      // cannot happen for PD covariances; keep the forward estimate, and count it
+      ++res.combination_failures;
       res.smoothed.x.col(kk) = x;
       if (ss) write_sigma(P, ss);
       if (Ps) *Ps = to_full(P);

@@ -325,6 +325,9 @@ struct SmootherResult {
   /// (0 at an epoch with an accepted fix): > 0 marks GPS outages and float stretches bridged by
   /// the odometer and the inclinations. Infinity when no fix was accepted at all.
   Eigen::VectorXd position_gap_s;
+  /// Epochs at which the two-filter combination failed (P_f + P_b not positive definite, which a
+  /// consistent filter never produces): the forward estimate stands there. Expected 0.
+  std::size_t combination_failures = 0;
   std::vector<StateMatrix> smoothed_covariance;  ///< when store_covariance
 };
 

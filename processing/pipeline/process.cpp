@@ -899,7 +899,8 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
                             {"start_chainage_m", pass.start_m}, {"end_chainage_m", pass.end_m},
                             {"start_t_gps_s", (t0 + Duration::from_seconds(ua)).seconds()},
                             {"duration_s", ub - ua}, {"epochs", slots.size()}, {"gps_epochs", ng},
-                            {"bridged_epochs", bridged}, {"gps_wrong_fix_epochs", wrong_fix_epochs}});
+                            {"bridged_epochs", bridged}, {"gps_wrong_fix_epochs", wrong_fix_epochs},
+                            {"smoother_fallback_epochs", res.combination_failures}});
     if (fs.used[6] > 0) {
       // The wheels' curvature bias as the smoother saw it (kObsCurvature, bit 6), in the
       // direction of motion: a radius calibration error shows as its mean (1e-4 /m is about

@@ -108,6 +108,7 @@ TEST(ProcessE2E, WritesAllProductsWithTheDocumentedColumns) {
   EXPECT_LT(std::abs(wb["mean"].get<double>()), 5e-4);
   EXPECT_EQ(s["geoid"]["source"], "receiver");
   EXPECT_EQ(s["passes"][0]["synchronisation"], "local cubic polynomials (5.3.4)");  // a polled ADC
+  EXPECT_EQ(s["passes"][0]["smoother_fallback_epochs"].get<int>(), 0);
   // Residuals of RTK fixed solutions against the smoothed track: a few mm across, ~1-2 cm in
   // height (the receiver's 8 / 20 mm); a broken chain gives decimetres or more.
   EXPECT_LT(s["residuals_smoothed"]["gps_fixed_across_mm"]["rms"].get<double>(), 15.0);

@@ -433,6 +433,7 @@ TEST(AbsoluteModel, SmootherIsAccurateAndConsistentOnSyntheticTrack) {
   EXPECT_NEAR(r.smoothed.x(kGradientOffset, mid), nz.gradient_offset_rad,
               3 * r.smoothed.sigma(kGradientOffset, mid) + 1e-4);
   EXPECT_EQ(r.forward_stats.epochs, e.size());
+  EXPECT_EQ(r.combination_failures, 0u);
 }
 
 // A 60 s outage 1.8 km into a run (a bridge): the odometer bridges it along-track. With the
