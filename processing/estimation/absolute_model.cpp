@@ -432,7 +432,7 @@ Verdict gate(const Gating& g, GateState& gs, int group, double d2, int dof) {
   return Verdict::Reject;
 }
 
-int bit_index(uint8_t bit) { return std::countr_zero(static_cast<unsigned>(bit)); }  // bit > 0
+int bit_index(uint8_t bit) { return group_index(static_cast<ObservationBits>(bit)); }  // bit > 0
 
 struct UpdateContext {
   const AbsoluteModelParams* p;

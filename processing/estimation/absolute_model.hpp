@@ -85,6 +85,7 @@
 // diffusely started backward filter and the smoother within 1e-6 of sigma).
 #include <Eigen/Core>
 
+#include <bit>
 #include <cstdint>
 #include <span>
 #include <string>
@@ -135,6 +136,8 @@ enum ObservationBits : uint8_t {
   kObsCurvature = 1 << 6,
 };
 inline constexpr int kObservationGroups = 7;
+/// Index of an observation group in FilterStats' arrays: the bit's position.
+[[nodiscard]] constexpr int group_index(ObservationBits bit) { return std::countr_zero(static_cast<unsigned>(bit)); }
 
 /// Everything observed at one filter epoch (synchronised, reduced, corrected). Fields whose bit
 /// is not set in `mask` are ignored. A sigma of 0 means the default of MeasurementNoise.

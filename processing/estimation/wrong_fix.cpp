@@ -37,8 +37,7 @@ WrongFixResult detect_wrong_fixes(std::span<const GpsResidual> r, const WrongFix
       continue;
     idx.push_back(k);
     t.push_back(e.t_s);
-    const double az = std::isfinite(e.azimuth_rad) ? e.azimuth_rad : 0.0;
-    z[0].push_back((e.dE_m * std::cos(az) - e.dN_m * std::sin(az)) / e.sigma_h_m);  // across, right positive
+    z[0].push_back((e.dE_m * std::cos(e.azimuth_rad) - e.dN_m * std::sin(e.azimuth_rad)) / e.sigma_h_m);  // across, right +
     z[1].push_back(e.dH_m / e.sigma_v_m);
   }
   const std::size_t m = idx.size();

@@ -48,9 +48,10 @@ struct ProcessingConfig {
   /// +-bias window).
   bool odometer_curvature = true;
   double odometer_curvature_bias_window_m = 50.0;  ///< [models] odometer_curvature_bias_window_m
-  /// [models] odometer_curvature_observation: the wheels' curvature (bias removed, where it agrees
-  /// with the GPS curvature within 2e-3 /m) also enters the filter as an observation of kappa from
-  /// the second iteration on, every odometer_curvature_spacing_m of path (0 = every ADC epoch).
+  /// [models] odometer_curvature_observation: the wheels' curvature (where, bias removed, it agrees
+  /// with the GPS curvature within 2e-3 /m: no slip) also enters the filter as an observation of
+  /// kappa + b_kappa from the second iteration on, every odometer_curvature_spacing_m of path
+  /// (0 = every ADC epoch).
   bool odometer_curvature_observation = true;
   double odometer_curvature_spacing_m = 0.0;
   bool correct_translatory = true;         ///< [models] (4.31) on the gradient

@@ -692,17 +692,15 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
         for (Eigen::Index i = 0; i < n; ++i)
           if (std::isfinite(ks[i])) kappa_adc[i] = ks[i];
         if (cfg.odometer_curvature) {
-          // Better still, the two wheels' curvature (exact in shape, no GPS noise), its slowly
+          // Better still, the two wheels' curvature (exact in shape, no GPS noise) with its slowly
           // varying bias (wheel dirt: a relative radius change eps reads as eps / b) taken from
           // the GPS curvature as a running median over +-odometer_curvature_bias_window_m (a
           // median: a wrong fix or a float stretch bends the GPS curvature by 3e-4 /m for tens of
-          // metres, which a local line fit carried into the bias -- the corrected wheel curvature
-          // was then 2.4e-4 /m RMS off the truth instead of 5e-5); where the two disagree by
-          // more than 2e-3 /m (a wheel slip: 0.1 m on one wheel makes 0.03 /m over the 2 m slope
-          // window) the GPS one is kept.
-          // The observation itself is the wheels' raw curvature: the filter estimates its bias as a
-          // state (estimation::kCurvatureBias), which follows the dirt and cannot take up a wrong
-          // fix; the running median serves the slip test and the centripetal term only.
+          // metres). That serves the centripetal term of the next iteration and the slip test:
+          // where the two disagree by more than 2e-3 /m (0.1 m slip on one wheel makes 0.03 /m
+          // over the 2 m slope window) the GPS one is kept and the wheels are not observed. The
+          // observation itself is the raw wheel curvature: the filter estimates its bias as a
+          // state (estimation::kCurvatureBias), which cannot take up a wrong fix.
           const double bw = cfg.odometer_curvature_bias_window_m;
           const VectorXd diff = kappa_adc - kappa_odo;
           const VectorXd bias = running_median(ch, diff, bw);
@@ -901,8 +899,8 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
                             {"duration_s", ub - ua}, {"epochs", slots.size()}, {"gps_epochs", ng},
                             {"bridged_epochs", bridged}, {"gps_wrong_fix_epochs", wrong_fix_epochs},
                             {"smoother_fallback_epochs", res.combination_failures}});
-    if (fs.used[6] > 0) {
-      // The wheels' curvature bias as the smoother saw it (kObsCurvature, bit 6), in the
+    if (fs.used[estimation::group_index(estimation::kObsCurvature)] > 0) {
+      // The wheels' curvature bias as the smoother saw it, in the
       // direction of motion: a radius calibration error shows as its mean (1e-4 /m is about
       // 1.4e-4 in the radius ratio), wheel dirt as its spread. Not a product, a health figure.
       double lo = kInf, hi = -kInf, sum = 0;

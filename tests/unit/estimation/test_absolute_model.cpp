@@ -335,7 +335,7 @@ TEST(AbsoluteModel, WheelCurvatureExposesAWrongFix) {
   }
   EXPECT_GT(in_a.value(), 0.015);  // GPS only: pulled most of the way
   EXPECT_LT(in_c.value(), 0.3 * in_a.value());
-  EXPECT_GT(b.forward_stats.used[6], e.size() / 2);  // the curvature group is counted
+  EXPECT_GT(b.forward_stats.used[group_index(kObsCurvature)], e.size() / 2);  // the curvature group is counted
 }
 
 // The wheels' curvature with a bias that walks (dirt: 1e-5 /m per sqrt(m)) from 1e-3 /m (a radius
@@ -387,7 +387,7 @@ TEST(AbsoluteModel, WheelCurvatureBiasIsAState) {
   // at 1 sigma: 0.5 x 4e-5 x 18^2 = 7 mm at the middle, less towards the ends (a fixed 1e-3
   // would bend the plan by 160 mm).
   EXPECT_LT(out_across.value(), 0.010);
-  EXPECT_EQ(r.forward_stats.rejected[6], 0u);  // bit 6: kObsCurvature; a bias the model cannot follow is gated
+  EXPECT_EQ(r.forward_stats.rejected[group_index(kObsCurvature)], 0u);  // a bias the model cannot follow is gated
 }
 
 // Synthetic truth: the smoother beats the forward filter and the raw observations, and its errors

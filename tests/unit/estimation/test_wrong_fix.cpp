@@ -80,13 +80,12 @@ TEST(WrongFix, AlongTrackDriftMakesNoStep) {
   }
   EXPECT_EQ(detect_wrong_fixes(r, {}).suspects, 0u);
   // The same offset across-track is found.
-  auto q = series(300, 5, 150, 20);
+  auto q = series(300, 5);
+  for (auto& e : q) e.azimuth_rad = az;
   for (int k = 150; k < 170; ++k) {
     auto& e = q[static_cast<size_t>(k)];
-    e.azimuth_rad = az;
     e.dE_m += 0.035 * std::cos(az), e.dN_m -= 0.035 * std::sin(az);
   }
-  for (auto& e : q) e.azimuth_rad = az;
   EXPECT_GE(detect_wrong_fixes(q, {}).suspects, 18u);
 }
 
