@@ -31,6 +31,7 @@ endif()
 find_package(Threads REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.11 REQUIRED)
+find_package(CLI11 2.1 REQUIRED CONFIG)   # header-only (libcli11-dev)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MODBUS REQUIRED IMPORTED_TARGET libmodbus)
 pkg_check_modules(GPIOD REQUIRED IMPORTED_TARGET libgpiod)
@@ -146,7 +147,8 @@ endmacro()
 # Version string for manifests and summaries.
 configure_file(${PROJECT_SOURCE_DIR}/tools/version.hpp.in ${PROJECT_BINARY_DIR}/generated/trolley/version.hpp @ONLY)
 
-# ---- modules, in dependency order: timing <- daq/log <- drivers <- daq, processing <- tools ----
+# ---- modules, in dependency order: config/reader (any layer) ; timing <- daq/log <- drivers <- daq, processing <- tools ----
+add_subdirectory(config/reader)
 add_subdirectory(timing)
 add_subdirectory(daq/log)
 add_subdirectory(drivers)

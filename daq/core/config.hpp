@@ -1,80 +1,31 @@
 #pragma once
 // trolleyd's configuration (TOML). Every key, its unit and its default are documented in
-// config/trolleyd.example.toml; this header mirrors that file. Parsing is strict: an unknown key,
-// a value of the wrong type or out of range is an error reported as `file:line: key: reason`
-// (all errors at once, one per line), and the daemon does not start.
+// config/trolleyd.example.toml; this header mirrors that file, and each sensor kind declares its
+// own keys (drivers/<family>/kind.cpp, `trolleyd --list-kinds`). Parsing is strict (the project's
+// one reader, config/reader/): an unknown key, a value of the wrong type or out of range is an
+// error reported as `file:line:col: key: reason` (all errors at once, one per line), and the
+// daemon does not start.
 #include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "drivers/kind.hpp"
 #include "timing/time.hpp"
 
 namespace trolley::daq {
 
-/// Byte-stream settings of a serial line (8N1 115200 unless configured).
-struct SerialSettings {
-  std::string device;            ///< e.g. /dev/ttyUSB0 or a pty symlink of the simulator
-  int baud = 115200;             ///< any rate; non-standard ones via termios2
-  int data_bits = 8;             ///< 5..8
-  char parity = 'N';             ///< 'N', 'E', 'O'
-  int stop_bits = 1;             ///< 1 or 2
-  bool rs485 = false;            ///< enable kernel RS-485 direction control
-};
-
-/// TCP client settings.
-struct TcpSettings {
-  std::string host;
-  int port = 0;                  ///< 1..65535
-  Duration connect_timeout = Duration::from_s(2);
-};
-
-/// How a device is reached: a byte stream (serial or TCP) or Modbus (TCP or RTU).
-struct Transport {
-  enum class Kind { Serial, Tcp, ModbusTcp, ModbusRtu, Iio, Counter, Gpio };
-  Kind kind = Kind::Serial;
-  SerialSettings serial;         ///< Serial, ModbusRtu
-  TcpSettings tcp;               ///< Tcp, ModbusTcp
-  int unit_id = 1;               ///< Modbus slave/unit id, 0..247
-  Duration response_timeout = Duration::from_ms(100);  ///< Modbus reply timeout per request
-  int retries = 1;               ///< Modbus retries per poll before it counts as failed
-  std::string iio_device;        ///< Iio: sysfs device dir or name, e.g. iio:device0
-  std::string counter_device;    ///< Counter: /dev/counterN holding both wheels' counts
-  std::vector<int> counter_ids = {0, 1};  ///< Counter: countN of the left and right wheel
-  std::string gpio_chip;         ///< Gpio: e.g. gpiochip0
-  std::vector<int> gpio_lines;   ///< Gpio: A,B line offsets, left wheel then right wheel
-};
-
-/// One ADC channel (Modbus register map; the default is the ADAM-6017-style map of
-/// drivers/adc/README.md: FC 4, addresses 0..7, counts 0..65535 <-> -5..+5 V).
-struct AdcChannelConfig {
-  std::string name;
-  int address = 0;               ///< register address (Modbus) or scan index (IIO)
-  int function = 4;              ///< Modbus function code 3 (holding) or 4 (input)
-  double raw_min = 0, raw_max = 65535;   ///< converter counts at volts_min / volts_max
-  double volts_min = -5.0, volts_max = 5.0;
-  std::string iio_channel;       ///< IIO: sysfs channel name, e.g. in_voltage0 (default in_voltage<index>)
-};
-
-/// One `[[sensor]]` table.
+/// One `[[sensor]]` table. Past the reader a kind is its descriptor (drivers/kind.hpp), never a
+/// string; the kind's own keys are in `parsed`, which only the kind reads.
 struct SensorConfig {
   std::string name;              ///< unique, [A-Za-z0-9._-]; shown in status and the manifest
-  std::string kind;              ///< nmea-gps, adc-modbus, adc-iio, odometer-modbus, odometer-counter, odometer-gpio
+  const drivers::SensorKind* kind = nullptr;   ///< never null in a parsed configuration
   int line = 0;                  ///< line of the table in the file, for later error messages
   bool enabled = true;
   int rt_priority = 0;           ///< SCHED_FIFO priority 1..99 of the driver thread; 0 = normal scheduling
   int cpu = -1;                  ///< CPU the driver thread is pinned to; -1 = any
-  Transport transport;
-  double rate_hz = 20.0;         ///< sampling rate (ADC, odometer); unused by stream sensors
-  // nmea-gps
-  bool time_source = true;       ///< feed its time messages to the clock model
-  // adc-*
-  std::vector<AdcChannelConfig> channels;
-  // odometer-*
-  int pulses_per_rev = 2000;     ///< encoder lines per revolution
-  int quadrature = 4;            ///< edges counted per line (1, 2 or 4)
-  bool high_word_first = false;  ///< 32-bit counters: Moxa order (high word first)
+  drivers::ParsedSensor parsed;  ///< what the kind read (its driver's settings, time_source)
   std::string details_json;      ///< the sensor's table as JSON, for the manifest
 };
 
@@ -135,11 +86,8 @@ struct Config {
   std::vector<SensorConfig> sensors;
 };
 
-/// The sensor kinds this build knows.
-const std::vector<std::string>& known_sensor_kinds();
-
 /// Parses configuration text; `file` names it in error messages. On failure returns nullopt and
-/// fills `errors` with lines "file:line: key: reason".
+/// fills `errors` with lines "file:line:col: key: reason".
 std::optional<Config> parse_config(std::string_view text, const std::string& file,
                                    std::vector<std::string>& errors);
 /// Reads and parses a file (a missing/unreadable file is an error "file: cannot read: ...").

@@ -5,6 +5,7 @@
 #include <signal.h>
 
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <set>
@@ -95,11 +96,15 @@ double mib(uint64_t b) { return static_cast<double>(b) / (1024.0 * 1024.0); }
 
 Daemon::Daemon(Config cfg) : cfg_(std::move(cfg)) {}
 
-Daemon::~Daemon() {
+Daemon::~Daemon() { shutdown("daemon shutting down"); }
+
+void Daemon::shutdown(const std::string& reason) {
+  if (shut_down_) return;
+  shut_down_ = true;
   if (control_) control_->stop();
   {
     std::lock_guard lock(mu_);
-    if (run_) stop_locked("daemon shutting down");
+    if (run_) stop_locked(reason);
   }
   for (auto& s : slots_) s->thread.request_stop();
   for (auto& s : slots_) {
@@ -108,12 +113,26 @@ Daemon::~Daemon() {
   if (timing_) timing_->stop();
 }
 
-void Daemon::prepare_signals() {
+namespace {
+/// The signals the main loop waits for (blocked in every thread, taken by sigtimedwait).
+sigset_t handled_signals() {
   sigset_t set;
   sigemptyset(&set);
   sigaddset(&set, SIGTERM);
   sigaddset(&set, SIGINT);
   sigaddset(&set, SIGHUP);
+  return set;
+}
+
+/// "SIGTERM", "SIGINT", ... (glibc's abbreviation with the SIG prefix).
+std::string signal_name(int sig) {
+  const char* abbrev = sigabbrev_np(sig);
+  return abbrev ? std::string("SIG") + abbrev : "signal " + std::to_string(sig);
+}
+}  // namespace
+
+void Daemon::prepare_signals() {
+  const sigset_t set = handled_signals();
   pthread_sigmask(SIG_BLOCK, &set, nullptr);
   ::signal(SIGPIPE, SIG_IGN);
   ::signal(SIGXFSZ, SIG_IGN);
@@ -162,7 +181,7 @@ bool Daemon::open(std::string& error) {
     slot->cfg = sc;
     slot->source = next_id++;
     const std::string name = sc.name;
-    const bool ts = sc.kind == "nmea-gps" && sc.time_source;
+    const bool ts = sc.parsed.time_source;
     slot->proxy = std::make_unique<ProxySink>(
         [this, name, ts](log::RecordType t, HostTime h, std::span<const std::byte> p) { tap(name, ts, t, h, p); });
     slot->proxy->set_extra_flags(extra);
@@ -283,7 +302,7 @@ json Daemon::cmd_start(const json& req) {
   for (const auto& s : slots_) {
     json details = json::parse(s->cfg.details_json, nullptr, false);
     if (details.is_discarded()) details = json::object();
-    m.sources.push_back({s->source, s->cfg.name, s->cfg.kind, details});
+    m.sources.push_back({s->source, s->cfg.name, std::string(s->cfg.kind->name), details});
   }
   if (pps_source_) {
     m.sources.push_back({pps_source_, "pps", "pps-" + cfg_.timing.pps, json{{"path", cfg_.timing.pps_path}}});
@@ -435,10 +454,12 @@ json Daemon::cmd_status() {
   json sensors = json::array();
   for (auto& s : slots_) {
     const drivers::DriverStatus ds = s->driver->status();
-    json e{{"name", s->cfg.name}, {"kind", s->cfg.kind}, {"source", s->source}, {"state", ds.state},
+    const double age_s = ds.last_record.ns() != 0 ? (now - ds.last_record).seconds() : std::nan("");
+    json e{{"name", s->cfg.name}, {"kind", std::string(s->cfg.kind->name)}, {"source", s->source}, {"state", ds.state},
+           {"health", drivers::health(*s->cfg.kind, ds.state, age_s)},
            {"records", ds.records}, {"bytes", ds.bytes}, {"rate_hz", s->rate_hz}, {"errors", ds.errors},
            {"decode_errors", ds.decode_errors}, {"reconnects", ds.reconnects}, {"last_error", ds.last_error}};
-    e["last_record_age_s"] = ds.last_record.ns() != 0 ? json((now - ds.last_record).seconds()) : json(nullptr);
+    e["last_record_age_s"] = ds.last_record.ns() != 0 ? json(age_s) : json(nullptr);
     {
       std::lock_guard sl(s->mu);
       if (!s->rt_warning.empty()) e["rt_warning"] = s->rt_warning;
@@ -523,17 +544,15 @@ int Daemon::run() {
     std::lock_guard lock(mu_);
     notifier_.ready(status_line());
   }
-  sigset_t set;
-  sigemptyset(&set);
-  sigaddset(&set, SIGTERM);
-  sigaddset(&set, SIGINT);
-  sigaddset(&set, SIGHUP);
+  const sigset_t set = handled_signals();
+  std::string reason = "exit requested";
   HostTime next_status = host_now();
   while (!exit_requested_) {
     timespec ts{0, 100'000'000};
     const int sig = sigtimedwait(&set, nullptr, &ts);
     if (sig == SIGTERM || sig == SIGINT) {
-      journal().log(Priority::Notice, std::string("received ") + (sig == SIGTERM ? "SIGTERM" : "SIGINT") + ", shutting down");
+      reason = signal_name(sig);
+      journal().log(Priority::Notice, "received " + reason + ", shutting down");
       break;
     }
     if (sig == SIGHUP) journal().log(Priority::Info, "SIGHUP ignored (restart to reload the configuration)");
@@ -546,16 +565,7 @@ int Daemon::run() {
     }
   }
   notifier_.stopping();
-  if (control_) control_->stop();
-  {
-    std::lock_guard lock(mu_);
-    if (run_) stop_locked("SIGTERM: daemon shutting down");
-  }
-  for (auto& s : slots_) s->thread.request_stop();
-  for (auto& s : slots_) {
-    if (s->thread.joinable()) s->thread.join();
-  }
-  timing_->stop();
+  shutdown(reason + ": daemon shutting down");
   journal().log(Priority::Notice, "trolleyd stopped");
   return 0;
 }

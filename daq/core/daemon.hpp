@@ -5,8 +5,8 @@
 //   idle       drivers run, status is live, records are discarded (counted)
 //   recording  `start` creates a run directory (never an existing one), fresh per-source rings,
 //              a RunWriter and the Recorder (writer thread); ConfigBlob records of the
-//              configuration and calibration open the run; `stop` (or SIGTERM, the disk guard,
-//              a writer failure) detaches the rings, drains them, closes the writer: manifest
+//              configuration and calibration open the run; `stop` (or SIGTERM/SIGINT, the
+//              disk guard, a writer failure) detaches the rings, drains them, closes the writer: manifest
 //              with stop times and reason, fsynced.
 //
 // Source ids: 0 = daemon (markers, clock model, config blobs), 1..N = enabled sensors in
@@ -67,6 +67,9 @@ class Daemon {
   nlohmann::json cmd_runs();
   /// Ends the active run (mu_ held). Returns the reply fields.
   nlohmann::json stop_locked(const std::string& reason);
+  /// The one shutdown sequence (run() and the destructor): control socket, active run (closed
+  /// with `reason` as its stop reason), driver threads, timing. Idempotent.
+  void shutdown(const std::string& reason);
   void periodic(HostTime now);
   /// Disk guard and writer-failure check (every main-loop tick).
   void guard();
@@ -89,6 +92,7 @@ class Daemon {
   std::string calibration_text_;
   Notifier notifier_;
   std::atomic<bool> exit_requested_{false};
+  bool shut_down_ = false;
   HostTime started_;
 };
 

@@ -6,6 +6,6 @@ trolley_library(nmea_codec
   SOURCES framer.cpp sentences.cpp epoch.cpp
   DEPS trolley::timing trolley::log)
 trolley_library(nmea
-  SOURCES nmea_driver.cpp
+  SOURCES nmea_driver.cpp kind.cpp
   DEPS trolley::nmea_codec trolley::io)
 trolley_fuzzer(nmea SOURCES fuzz_nmea.cpp DEPS trolley::nmea_codec)

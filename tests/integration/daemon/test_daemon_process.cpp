@@ -167,18 +167,20 @@ TEST(DaemonProcess, SocketPermissionsAndGroup) {
   Daemon d2(f.cfg, f.sock, f.dir.path / "d2.log");
   const int st2 = d2.wait_exit(10);
   ASSERT_TRUE(WIFEXITED(st2)) << d2.log();
-  EXPECT_EQ(WEXITSTATUS(st2), 2);
+  EXPECT_EQ(WEXITSTATUS(st2), 3);  // start-up failure (2 is a usage error)
   EXPECT_NE(d2.log().find("another server"), std::string::npos) << d2.log();
   EXPECT_EQ(d.ctl({{"cmd", "ping"}})["ok"], true);
 }
 
-TEST(DaemonProcess, SigtermEndsRecordingCleanly) {
+// SIGTERM (systemd) and SIGINT (a terminal) end a recording the same way; the stop reason in
+// the manifest names the signal that was received.
+static void signal_ends_recording_cleanly(int sig, const char* name) {
   Fixture f;
   Daemon d(f.cfg, f.sock, f.log);
   ASSERT_TRUE(d.wait_ready()) << d.log();
   ASSERT_EQ(d.ctl({{"cmd", "start"}, {"name", "t1"}})["ok"], true);
   for (int i = 0; i < 20; ++i) ASSERT_EQ(d.ctl({{"cmd", "mark"}, {"text", "m" + std::to_string(i)}})["ok"], true);
-  d.signal(SIGTERM);
+  d.signal(sig);
   const int st = d.wait_exit();
   ASSERT_TRUE(WIFEXITED(st)) << d.log();
   EXPECT_EQ(WEXITSTATUS(st), 0);
@@ -186,13 +188,17 @@ TEST(DaemonProcess, SigtermEndsRecordingCleanly) {
   EXPECT_TRUE(c.stats.clean());
   EXPECT_EQ(c.by_type[RecordType::Marker], 20u);
   EXPECT_FALSE(c.manifest.interrupted);
-  EXPECT_NE(c.manifest.stop_reason.find("SIGTERM"), std::string::npos) << c.manifest.stop_reason;
+  EXPECT_EQ(c.manifest.stop_reason, std::string(name) + ": daemon shutting down");
   EXPECT_FALSE(fs::exists(f.sock)) << "socket file left behind";
   // Journal lines carry systemd priority prefixes.
   const std::string log = d.log();
   EXPECT_NE(log.find("<5>recording started: run t1"), std::string::npos) << log;
-  EXPECT_NE(log.find("<5>received SIGTERM"), std::string::npos) << log;
+  EXPECT_NE(log.find(std::string("<5>received ") + name), std::string::npos) << log;
 }
+
+TEST(DaemonProcess, SigtermEndsRecordingCleanly) { signal_ends_recording_cleanly(SIGTERM, "SIGTERM"); }
+
+TEST(DaemonProcess, SigintEndsRecordingCleanlyAndSaysSo) { signal_ends_recording_cleanly(SIGINT, "SIGINT"); }
 
 TEST(DaemonProcess, SigkillWhileRecordingIsRecoveredAtNextStart) {
   Fixture f;
@@ -399,16 +405,33 @@ TEST(DaemonProcess, CheckConfigReportsFileLineKey) {
   auto [rc, out] = run_cmd(trolleyd_bin().string() + " --check-config " + (t.path / "bad.toml").string() + " 2>&1");
   EXPECT_EQ(rc, 1);
   const std::string f = (t.path / "bad.toml").string();
-  EXPECT_NE(out.find(f + ":2: logging.fdatasync_interval_ms: out of range"), std::string::npos) << out;
-  EXPECT_NE(out.find(f + ":3: logging.bogus: unknown key"), std::string::npos) << out;
-  EXPECT_NE(out.find(f + ":6: sensor[0].kind: unknown sensor kind \"sonar\""), std::string::npos) << out;
+  EXPECT_NE(out.find(f + ":2:25: logging.fdatasync_interval_ms: out of range (1..60000)\n" + f +
+                     ":3:1: logging.bogus: unknown key\n" + f + ":6:8: sensor[0].kind: unknown sensor kind \"sonar\""),
+            std::string::npos)
+      << out;
   auto [rc2, out2] = run_cmd(trolleyd_bin().string() + " --check-config config/trolleyd.example.toml 2>&1");
   EXPECT_EQ(rc2, 0) << out2;
   EXPECT_EQ(run_cmd(trolleyd_bin().string() + " --check-config config/sim.toml 2>&1").first, 0);
   // A daemon with an invalid configuration does not start (exit 1) and says why on stderr.
   auto [rc3, out3] = run_cmd(trolleyd_bin().string() + " --config " + (t.path / "bad.toml").string() + " 2>&1");
   EXPECT_EQ(rc3, 1);
-  EXPECT_NE(out3.find("<3>" + f + ":3: logging.bogus: unknown key"), std::string::npos) << out3;
+  EXPECT_NE(out3.find("<3>" + f + ":3:1: logging.bogus: unknown key"), std::string::npos) << out3;
+}
+
+TEST(DaemonProcess, CommandLine) {
+  // --list-kinds names every kind; a usage error exits 2 with the reason; --help exits 0.
+  auto [rc, out] = run_cmd(trolleyd_bin().string() + " --list-kinds 2>&1");
+  EXPECT_EQ(rc, 0) << out;
+  for (const char* k : {"nmea-gps", "adc-modbus", "adc-iio", "odometer-modbus", "odometer-counter", "odometer-gpio"})
+    EXPECT_NE(out.find(std::string("\n") + k + " (drivers/"), std::string::npos) << k << "\n" << out;
+  auto [rc2, out2] = run_cmd(trolleyd_bin().string() + " --frobnicate 2>&1");
+  EXPECT_EQ(rc2, 2) << out2;
+  EXPECT_NE(out2.find("--frobnicate"), std::string::npos) << out2;
+  auto [rc3, out3] = run_cmd(trolleyd_bin().string() + " --check-config 2>&1");
+  EXPECT_EQ(rc3, 2) << out3;
+  auto [rc4, out4] = run_cmd(trolleyd_bin().string() + " --help 2>&1");
+  EXPECT_EQ(rc4, 0) << out4;
+  EXPECT_NE(out4.find("--list-kinds"), std::string::npos) << out4;
 }
 
 TEST(DaemonSystemd, UnitVerifiesAndHasTheRequiredSettings) {

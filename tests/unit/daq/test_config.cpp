@@ -5,6 +5,10 @@
 #include <sstream>
 
 #include "daq/core/config.hpp"
+#include "drivers/adc/kind.hpp"
+#include "drivers/kinds/kinds.hpp"
+#include "drivers/nmea/kind.hpp"
+#include "drivers/odometer/kind.hpp"
 
 using namespace trolley;
 using namespace trolley::daq;
@@ -91,18 +95,28 @@ high_word_first = true
   EXPECT_EQ(c->logging.min_free_bytes, 10u << 20);
   EXPECT_EQ(c->timing.pair_max, Duration::from_ms(800));
   ASSERT_EQ(c->sensors.size(), 3u);
-  EXPECT_EQ(c->sensors[0].transport.kind, Transport::Kind::Serial);
-  EXPECT_EQ(c->sensors[0].transport.serial.baud, 38400);
+  EXPECT_EQ(c->sensors[0].kind, &nmea::nmea_gps_kind());
+  const auto& gps = std::any_cast<const nmea::NmeaSettings&>(c->sensors[0].parsed.settings);
+  ASSERT_TRUE(gps.serial);
+  EXPECT_FALSE(gps.tcp);
+  EXPECT_EQ(gps.serial->baud, 38400u);
+  EXPECT_TRUE(c->sensors[0].parsed.time_source);  // the default
   EXPECT_EQ(c->sensors[0].rt_priority, 40);
   EXPECT_EQ(c->sensors[0].line, 20);  // the [[sensor]] header line
-  EXPECT_EQ(c->sensors[1].transport.kind, Transport::Kind::ModbusTcp);
-  EXPECT_EQ(c->sensors[1].transport.tcp.port, 1502);
-  ASSERT_EQ(c->sensors[1].channels.size(), 8u);  // the default ADAM-6017 map
-  EXPECT_EQ(c->sensors[1].channels[7].address, 7);
-  EXPECT_EQ(c->sensors[2].transport.kind, Transport::Kind::ModbusRtu);
-  EXPECT_EQ(c->sensors[2].transport.serial.parity, 'E');
-  EXPECT_EQ(c->sensors[2].transport.unit_id, 3);
-  EXPECT_TRUE(c->sensors[2].high_word_first);
+  EXPECT_EQ(c->sensors[1].kind, &adc::adc_modbus_kind());
+  const auto& adc = std::any_cast<const adc::AdcConfig&>(c->sensors[1].parsed.settings);
+  EXPECT_EQ(adc.modbus.transport, io::ModbusConfig::Transport::Tcp);
+  EXPECT_EQ(adc.modbus.port, 1502);
+  EXPECT_EQ(adc.modbus.response_timeout, Duration::from_ms(100));  // the key's default
+  ASSERT_EQ(adc.channels.size(), 8u);  // the default ADAM-6017 map
+  EXPECT_EQ(adc.channels[7].address, 7);
+  EXPECT_EQ(c->sensors[2].kind, &odometer::odometer_modbus_kind());
+  const auto& odo = std::any_cast<const odometer::OdometerConfig&>(c->sensors[2].parsed.settings);
+  EXPECT_EQ(odo.modbus.transport, io::ModbusConfig::Transport::Rtu);
+  EXPECT_EQ(odo.modbus.baud, 19200u);
+  EXPECT_EQ(odo.modbus.parity, 'E');
+  EXPECT_EQ(odo.modbus.slave, 3);
+  EXPECT_EQ(odo.word_order, odometer::WordOrder::HighFirst);
   EXPECT_NE(c->sensors[0].details_json.find("\"baud\""), std::string::npos);
 }
 
@@ -111,13 +125,13 @@ TEST(DaqConfig, UnknownKeyReportsFileLineAndKey) {
   auto c = parse("[logging]\n\ndata_dri = \"/x\"\n", errors);
   EXPECT_FALSE(c);
   ASSERT_EQ(errors.size(), 1u);
-  EXPECT_EQ(errors[0], "t.toml:3: logging.data_dri: unknown key");
+  EXPECT_EQ(errors[0], "t.toml:3:1: logging.data_dri: unknown key");
 }
 
 TEST(DaqConfig, UnknownTopLevelSection) {
   std::vector<std::string> errors;
   EXPECT_FALSE(parse("[loggin]\nx=1\n", errors));
-  EXPECT_TRUE(has_error(errors, "t.toml:1: loggin: unknown key")) << joined(errors);
+  EXPECT_TRUE(has_error(errors, "t.toml:1:2: loggin: unknown key")) << joined(errors);
 }
 
 TEST(DaqConfig, BadValuesAllReported) {
@@ -138,20 +152,49 @@ TEST(DaqConfig, BadValuesAllReported) {
       "rate_hz = 2\n";                     // 14: out of range (5..1000)
   std::vector<std::string> errors;
   EXPECT_FALSE(parse(text, errors));
-  EXPECT_TRUE(has_error(errors, "t.toml:2: logging.fdatasync_interval_ms: out of range")) << joined(errors);
-  EXPECT_TRUE(has_error(errors, "t.toml:3: logging.segment_max_mib: must be a number")) << joined(errors);
-  EXPECT_TRUE(has_error(errors, "t.toml:5: timing.pps: unknown value \"radio\"")) << joined(errors);
-  EXPECT_TRUE(has_error(errors, "t.toml:7: sensor[0].name: must match")) << joined(errors);
-  EXPECT_TRUE(has_error(errors, "t.toml:8: sensor[0].kind: unknown sensor kind \"laser\"")) << joined(errors);
-  EXPECT_TRUE(has_error(errors, "t.toml:13: sensor[1].port: out of range")) << joined(errors);
-  EXPECT_TRUE(has_error(errors, "t.toml:14: sensor[1].rate_hz: out of range")) << joined(errors);
+  EXPECT_TRUE(has_error(errors, "t.toml:2:25: logging.fdatasync_interval_ms: out of range (1..60000)")) << joined(errors);
+  EXPECT_TRUE(has_error(errors, "t.toml:3:19: logging.segment_max_mib: must be a number")) << joined(errors);
+  EXPECT_TRUE(has_error(errors, "t.toml:5:7: timing.pps: unknown value \"radio\"")) << joined(errors);
+  EXPECT_TRUE(has_error(errors, "t.toml:7:8: sensor[0].name: must match")) << joined(errors);
+  EXPECT_TRUE(has_error(errors, "t.toml:8:8: sensor[0].kind: unknown sensor kind \"laser\"")) << joined(errors);
+  EXPECT_TRUE(has_error(errors, "t.toml:13:8: sensor[1].port: out of range (1..65535)")) << joined(errors);
+  EXPECT_TRUE(has_error(errors, "t.toml:14:11: sensor[1].rate_hz: out of range (5..1000)")) << joined(errors);
+}
+
+TEST(DaqConfig, EveryErrorAtOnceInReadingOrder) {
+  // One pass: the errors of every section and sensor, each file:line:col: key: reason, sorted
+  // by position -- an unknown kind, an unknown key and a wrong type together.
+  const std::string text =
+      "[control]\n"
+      "max_clients = 1.5\n"              // 2:15 wrong type
+      "[[sensor]]\n"
+      "name = \"scan\"\n"
+      "kind = \"laser\"\n"             // 5:8 unknown kind (its other keys are not judged)
+      "range_m = 80\n"
+      "[[sensor]]\n"
+      "name = \"odo\"\n"
+      "kind = \"odometer-gpio\"\n"
+      "chip = \"gpiochip0\"\n"
+      "lines = [1, 2, 3]\n"              // 11:9 three lines, not four
+      "quadrature = true\n"              // 12:14 wrong type
+      "speed = 3\n";                     // 13:1 unknown key
+  std::vector<std::string> errors;
+  EXPECT_FALSE(parse(text, errors));
+  const std::vector<std::string> expected = {
+      "t.toml:2:15: control.max_clients: must be an integer",
+      "t.toml:5:8: sensor[0].kind: unknown sensor kind \"laser\" (expected one of: " + drivers::kind_names() + ")",
+      "t.toml:11:9: sensor[1].lines: must have 4 items",
+      "t.toml:12:14: sensor[1].quadrature: must be an integer",
+      "t.toml:13:1: sensor[1].speed: unknown key",
+  };
+  EXPECT_EQ(errors, expected) << joined(errors);
 }
 
 TEST(DaqConfig, MissingRequiredKeysPointAtTheTable) {
   std::vector<std::string> errors;
   EXPECT_FALSE(parse("\n[[sensor]]\nkind = \"nmea-gps\"\n", errors));
-  EXPECT_TRUE(has_error(errors, "t.toml:2: sensor[0].name: missing (required)")) << joined(errors);
-  EXPECT_TRUE(has_error(errors, "t.toml:2: sensor[0].device: missing (required)")) << joined(errors);
+  EXPECT_TRUE(has_error(errors, "t.toml:2:1: sensor[0].name: missing (required)")) << joined(errors);
+  EXPECT_TRUE(has_error(errors, "t.toml:2:1: sensor[0].device: missing (required)")) << joined(errors);
 }
 
 TEST(DaqConfig, DuplicateSensorNamesAndChannels) {
@@ -168,16 +211,16 @@ channels = [ { name = "a" }, { name = "a", address = 1, bogus = 2 } ]
 )";
   std::vector<std::string> errors;
   EXPECT_FALSE(parse(text, errors));
-  EXPECT_TRUE(has_error(errors, "t.toml:6: sensor[1].name: duplicate sensor name")) << joined(errors);
+  EXPECT_TRUE(has_error(errors, "t.toml:6:8: sensor[1].name: duplicate sensor name")) << joined(errors);
   EXPECT_TRUE(has_error(errors, "sensor[1].channels[1].name: duplicate channel name")) << joined(errors);
-  EXPECT_TRUE(has_error(errors, "t.toml:10: sensor[1].channels[1].bogus: unknown key")) << joined(errors);
+  EXPECT_TRUE(has_error(errors, "t.toml:10:57: sensor[1].channels[1].bogus: unknown key")) << joined(errors);
 }
 
 TEST(DaqConfig, SyntaxErrorHasLine) {
   std::vector<std::string> errors;
   EXPECT_FALSE(parse("[daemon]\nmlockall = tru\n", errors));
   ASSERT_EQ(errors.size(), 1u);
-  EXPECT_EQ(errors[0].rfind("t.toml:2: ", 0), 0u) << errors[0];
+  EXPECT_EQ(errors[0].rfind("t.toml:2:", 0), 0u) << errors[0];
 }
 
 TEST(DaqConfig, MissingFile) {
