@@ -51,16 +51,36 @@ TEST(SimScenario, MinimalScenarioParses) {
 TEST(SimScenario, ErrorsCarryFileLineColumnAndKey) {
   EXPECT_EQ(parse_error(std::string(kMinimal) + "foo = 1\n"), "x.toml:5:1: motion.foo: unknown key");
   EXPECT_EQ(parse_error(std::string(kMinimal) + "[gps]\nrate_hz = \"fast\"\n"),
-            "x.toml:6:11: gps.rate_hz: expected a number");
+            "x.toml:6:11: gps.rate_hz: must be a number");
   EXPECT_EQ(parse_error(std::string(kMinimal) + "[gps]\nrate_hz = -1\n"), "x.toml:6:11: gps.rate_hz: must be > 0");
   const std::string e = parse_error("[track]\nelements = [ { type = \"spiral\", length_m = 1.0 } ]\n");
-  EXPECT_EQ(e.rfind("x.toml:2:", 0), 0u) << e;
-  EXPECT_NE(e.find("track.elements[0].type: unknown value \"spiral\""), std::string::npos) << e;
-  EXPECT_NE(parse_error("[motion]\nsegments = []\n").find("track: missing required key"), std::string::npos);
+  EXPECT_EQ(e, "x.toml:1:1: motion: missing (required)\n"
+               "x.toml:2:23: track.elements[0].type: unknown value \"spiral\" (expected one of: \"line\", \"arc\", \"clothoid\")");
+  EXPECT_NE(parse_error("[motion]\nsegments = []\n").find("x.toml:1:1: track: missing (required)"), std::string::npos);
   EXPECT_NE(parse_error("[track\n").find("x.toml:1:"), std::string::npos);  // TOML syntax error
   EXPECT_NE(parse_error(std::string(kMinimal) + "[[faults.disappear]]\ndevice = \"camera\"\nt_s = 1\nduration_s = 1\n")
                 .find("faults.disappear[0].device: unknown value \"camera\""),
             std::string::npos);
+}
+
+TEST(SimScenario, EveryErrorAtOnceInFileOrder) {
+  // Not only the first: a wrong type, a range, an unknown key, an unknown item and a missing key
+  // in one pass, sorted by position.
+  const std::string text = std::string(kMinimal) +  // lines 1..4
+                           "[gps]\n"                                  // 5
+                           "rate_hz = \"fast\"\n"                   // 6
+                           "sentences = [\"GGA\", \"XYZ\"]\n"     // 7
+                           "[adc]\n"                                  // 8
+                           "crosstalk = 2\n"                          // 9
+                           "colour = 1\n"                             // 10
+                           "[[odometer.slips]]\n"                     // 11
+                           "fraction = 0.5\n";                        // 12
+  EXPECT_EQ(parse_error(text),
+            "x.toml:6:11: gps.rate_hz: must be a number\n"
+            "x.toml:7:21: gps.sentences: unknown item \"XYZ\" (expected one of: \"GGA\", \"RMC\", \"ZDA\", \"GST\", \"PJK\")\n"
+            "x.toml:9:13: adc.crosstalk: out of range (0..1)\n"
+            "x.toml:10:1: adc.colour: unknown key\n"
+            "x.toml:11:1: odometer.slips[0].t_s: missing (required)");
 }
 
 }  // namespace

@@ -1,156 +1,65 @@
 #include "tools/trolley-sim/model/scenario.hpp"
 
-#include <fstream>
-#include <set>
-#include <sstream>
-#include <toml++/toml.h>
+#include "config/reader/reader.hpp"
 
 #include "tools/trolley-sim/model/events.hpp"
 
 namespace trolley::sim {
 namespace {
+using config::Key;
 
-struct ParseError {
-  std::string message;
-};
-
-std::string where(const std::string& origin, const toml::source_region& r) {
-  return origin + ":" + std::to_string(r.begin.line) + ":" + std::to_string(r.begin.column);
-}
-
-// A table being read: every key must be consumed (unknown keys are errors).
+// A scenario table being read: the scenario's vocabulary (positive, nonneg, probability, ...)
+// over the project's reader (config/reader/), which collects every error as
+// file:line:col: key: reason and reports keys nobody read.
 class Reader {
  public:
-  Reader(const toml::table& t, std::string path, const std::string& origin)
-      : t_(t), path_(std::move(path)), origin_(origin) {}
+  explicit Reader(config::Table& t) : t_(t) {}
 
-  [[noreturn]] void fail(const toml::node& n, const std::string& key, const std::string& why) const {
-    throw ParseError{where(origin_, n.source()) + ": " + full(key) + ": " + why};
-  }
-  std::string full(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
-
-  const toml::node* node(const std::string& key) {
-    used_.insert(key);
-    return t_.get(key);
-  }
-  void num(const std::string& key, double& out) {
-    if (const toml::node* n = node(key)) {
-      if (auto v = n->value<double>()) out = *v;  // accepts integers too
-      else fail(*n, key, "expected a number");
-      if (!std::isfinite(out)) fail(*n, key, "must be finite");
-    }
-  }
-  void positive(const std::string& key, double& out) {
-    num(key, out);
-    if (const toml::node* n = t_.get(key); n && !(out > 0)) fail(*n, key, "must be > 0");
-  }
-  void nonneg(const std::string& key, double& out) {
-    num(key, out);
-    if (const toml::node* n = t_.get(key); n && !(out >= 0)) fail(*n, key, "must be >= 0");
-  }
-  void probability(const std::string& key, double& out) {
-    num(key, out);
-    if (const toml::node* n = t_.get(key); n && !(out >= 0 && out <= 1)) fail(*n, key, "must be in [0, 1]");
-  }
+  void num(const char* key, double& out) { t_.get(Key::number(key), out); }
+  void positive(const char* key, double& out) { t_.get(Key::number(key).above(0), out); }
+  void nonneg(const char* key, double& out) { t_.get(Key::number(key).at_least(0), out); }
+  void probability(const char* key, double& out) { t_.get(Key::number(key).range(0, 1), out); }
   template <class I>
-  void integer(const std::string& key, I& out, int64_t lo, int64_t hi) {
-    if (const toml::node* n = node(key)) {
-      auto v = n->value_exact<int64_t>();
-      if (!v) fail(*n, key, "expected an integer");
-      if (*v < lo || *v > hi) fail(*n, key, "out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-      out = static_cast<I>(*v);
-    }
+  void integer(const char* key, I& out, int64_t lo, int64_t hi) {
+    t_.get(Key::integer(key).range(static_cast<double>(lo), static_cast<double>(hi)), out);
   }
-  void str(const std::string& key, std::string& out) {
-    if (const toml::node* n = node(key)) {
-      if (auto v = n->value_exact<std::string>()) out = *v;
-      else fail(*n, key, "expected a string");
-    }
+  void str(const char* key, std::string& out) { t_.get(Key::string(key), out); }
+  void vec3(const char* key, std::array<double, 3>& out) { t_.get(Key::array(key, config::Type::NumberArray), out); }
+  void strings(const char* key, std::vector<std::string>& out, std::vector<std::string> allowed) {
+    Key k = Key::array(key, config::Type::StringArray);
+    k.choices = std::move(allowed);
+    t_.get(k, out);
   }
-  void vec3(const std::string& key, std::array<double, 3>& out) {
-    if (const toml::node* n = node(key)) {
-      const toml::array* a = n->as_array();
-      if (!a || a->size() != 3) fail(*n, key, "expected an array of 3 numbers");
-      for (size_t i = 0; i < 3; ++i) {
-        auto v = (*a)[i].value<double>();
-        if (!v) fail((*a)[i], key, "expected a number");
-        out[i] = *v;
-      }
-    }
-  }
-  void strings(const std::string& key, std::vector<std::string>& out) {
-    if (const toml::node* n = node(key)) {
-      const toml::array* a = n->as_array();
-      if (!a) fail(*n, key, "expected an array of strings");
-      out.clear();
-      for (const toml::node& e : *a) {
-        auto v = e.value_exact<std::string>();
-        if (!v) fail(e, key, "expected a string");
-        out.push_back(*v);
-      }
-    }
-  }
+  void datetime(const char* key, toml::date_time& out, bool& present) { present = t_.get(Key::datetime(key), out); }
   template <class F>
-  void table(const std::string& key, F&& f) {
-    if (const toml::node* n = node(key)) {
-      const toml::table* t = n->as_table();
-      if (!t) fail(*n, key, "expected a table");
-      Reader r(*t, full(key), origin_);
+  void table(const char* key, F&& f) {
+    t_.table(Key::table(key), [&](config::Table& sub) {
+      Reader r(sub);
       f(r);
-      r.finish();
-    }
+    });
   }
   /// An array of tables ([[key]] or key = [{...}, ...]).
   template <class F>
-  void tables(const std::string& key, F&& f) {
-    if (const toml::node* n = node(key)) {
-      const toml::array* a = n->as_array();
-      if (!a) fail(*n, key, "expected an array of tables");
-      size_t i = 0;
-      for (const toml::node& e : *a) {
-        const toml::table* t = e.as_table();
-        if (!t) fail(e, key, "expected a table");
-        Reader r(*t, full(key) + "[" + std::to_string(i) + "]", origin_);
-        f(r);
-        r.finish();
-        ++i;
-      }
-    }
+  void tables(const char* key, F&& f) {
+    t_.tables(Key::tables(key), [&](config::Table& sub, size_t) {
+      Reader r(sub);
+      f(r);
+    });
   }
   /// A string key from a fixed set.
   template <class E>
-  void choice(const std::string& key, E& out, std::initializer_list<std::pair<const char*, E>> opts) {
-    if (const toml::node* n = node(key)) {
-      auto v = n->value_exact<std::string>();
-      if (!v) fail(*n, key, "expected a string");
-      for (const auto& [name, val] : opts)
-        if (*v == name) {
-          out = val;
-          return;
-        }
-      std::string list;
-      for (const auto& o : opts) list += std::string(list.empty() ? "" : ", ") + o.first;
-      fail(*n, key, "unknown value \"" + *v + "\" (one of: " + list + ")");
-    }
+  void choice(const char* key, E& out, std::initializer_list<std::pair<const char*, E>> opts) {
+    std::vector<std::string> names;
+    for (const auto& o : opts) names.emplace_back(o.first);
+    size_t index = names.size();
+    if (t_.get_choice(Key::choice(key, names), index)) out = (opts.begin() + index)->second;
   }
-  void require(const std::string& key) {
-    if (!t_.get(key))
-      throw ParseError{where(origin_, t_.source()) + ": " + full(key) + ": missing required key"};
+  void require(const char* key) {
+    if (!t_.has(key)) t_.error(key, "missing (required)");
   }
-  void finish() const {
-    for (const auto& [k, v] : t_) {
-      const std::string key(k.str());
-      if (!used_.count(key)) throw ParseError{where(origin_, k.source()) + ": " + full(key) + ": unknown key"};
-      (void)v;
-    }
-  }
-  const toml::table& raw() const { return t_; }
 
  private:
-  const toml::table& t_;
-  std::string path_;
-  const std::string& origin_;
-  std::set<std::string> used_;
+  config::Table& t_;
 };
 
 void read_component(Reader& r, ErrorComponent& c) {
@@ -178,7 +87,7 @@ void read_window(Reader& w, Faults::Window& win, bool need_device) {
 }
 
 template <class S>
-void read_stretches(Reader& r, const std::string& key, std::vector<S>& out) {
+void read_stretches(Reader& r, const char* key, std::vector<S>& out) {
   r.tables(key, [&](Reader& w) {
     S s;
     w.require("t_s");
@@ -202,9 +111,11 @@ int64_t days_from_civil(int64_t y, unsigned m, unsigned d) {
 void read_root(Reader& r, Scenario& sc) {
   r.str("name", sc.name);
   r.integer("leap_seconds", sc.leap_seconds, 0, 100);
-  if (const toml::node* n = r.node("start_utc")) {
-    auto dt = n->value<toml::date_time>();
-    if (!dt) r.fail(*n, "start_utc", "expected a TOML date-time like 2026-06-01T08:00:00Z");
+  toml::date_time start;
+  bool has_start = false;
+  r.datetime("start_utc", start, has_start);
+  if (has_start) {
+    const toml::date_time* dt = &start;
     const int64_t days = days_from_civil(dt->date.year, dt->date.month, dt->date.day);
     const int64_t unix_s = days * 86400 + dt->time.hour * 3600 + dt->time.minute * 60 + dt->time.second;
     const int64_t offset_s = dt->offset ? dt->offset->minutes * 60 : 0;
@@ -368,11 +279,7 @@ void read_root(Reader& r, Scenario& sc) {
     t.nonneg("sentence_delay_s", g.sentence_delay_s);
     t.nonneg("sentence_delay_jitter_s", g.sentence_delay_jitter_s);
     t.integer("baud", g.baud, 300, 4000000);
-    t.strings("sentences", g.sentences);
-    if (const toml::node* n = t.raw().get("sentences"))
-      for (const std::string& s : g.sentences)
-        if (s != "GGA" && s != "RMC" && s != "ZDA" && s != "GST" && s != "PJK")
-          t.fail(*n, "sentences", "unknown sentence \"" + s + "\" (GGA, RMC, ZDA, GST, PJK)");
+    t.strings("sentences", g.sentences, {"GGA", "RMC", "ZDA", "GST", "PJK"});
     t.nonneg("white_h_m", g.white_h_m);
     t.nonneg("white_v_m", g.white_v_m);
     t.nonneg("gm_h_m", g.gm_h_m);
@@ -456,30 +363,28 @@ std::optional<Scenario> parse_scenario(const std::string& text, const std::strin
   // Default start: 2026-06-01T08:00:00Z.
   sc.start_gps = GpsTime::from_ns((days_from_civil(2026, 6, 1) * 86400 + 8 * 3600 - 315964800LL + 18) *
                                   1000000000LL);
-  try {
-    toml::table root = toml::parse(text, origin);
-    Reader r(root, "", origin);
+  config::Errors errors(origin);
+  if (auto doc = config::Document::parse(text, origin, errors)) {
+    config::Table root(doc->root(), "", errors);
+    Reader r(root);
     read_root(r, sc);
-    r.finish();
-  } catch (const toml::parse_error& e) {
-    error = where(origin, e.source()) + ": " + std::string(e.description());
-    return std::nullopt;
-  } catch (const ParseError& e) {
-    error = e.message;
+    root.finish();
+  }
+  if (!errors.empty()) {
+    error = errors.text();
     return std::nullopt;
   }
   return sc;
 }
 
 std::optional<Scenario> load_scenario(const std::string& path, std::string& error) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    error = path + ":0:0: (file): cannot open";
+  config::Errors errors(path);
+  std::string text;
+  if (!config::read_file(path, text, errors)) {
+    error = errors.text();
     return std::nullopt;
   }
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_scenario(ss.str(), path, error);
+  return parse_scenario(text, path, error);
 }
 
 }  // namespace trolley::sim

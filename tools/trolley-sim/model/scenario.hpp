@@ -197,8 +197,8 @@ inline HostTime host_clock(const HostClock& hc, HostTime origin, double t_s) {
 /// truth t_host_s and log host times agree.
 inline constexpr HostTime kLogHostOrigin = HostTime::from_ns(1000000000000LL);
 
-/// Parses a scenario file. On failure returns nullopt and sets `error` to
-/// "file:line:col: key: reason".
+/// Parses a scenario file. On failure returns nullopt and sets `error` to every error found, one
+/// per line, each "file:line:col: key: reason".
 std::optional<Scenario> load_scenario(const std::string& path, std::string& error);
 /// Parses scenario text (`origin` names it in messages).
 std::optional<Scenario> parse_scenario(const std::string& text, const std::string& origin,
