@@ -12,7 +12,7 @@
 // with G(t) the bound's growth since the last accepted sample. 1.4826 * MAD estimates sigma for
 // Gaussian jitter; mad_k = 5 rejects a true pulse with probability ~6e-7.
 //
-// States (values mirror log::ClockState):
+// States (timing/clock_state.hpp, also the ClockModel record's state byte):
 //   FREE      nothing known: to_gps() says unknown.
 //   COARSE    no PPS, only message arrival times: gps = arrival + nominal delay, bound stated
 //             (coarse_bound, or the spread of delays measured while PPS was present).
@@ -37,15 +37,13 @@
 #include <mutex>
 #include <optional>
 
+#include "timing/clock_state.hpp"
 #include "timing/line_fit.hpp"
 #include "timing/pairing.hpp"
 #include "timing/pps.hpp"
 
 namespace trolley::timing {
 
-/// Values mirror log::ClockState.
-enum class ClockState : uint8_t { Free = 0, Coarse = 1, Locking = 2, Locked = 3, Holdover = 4 };
-const char* clock_state_name(ClockState s);
 
 struct ClockModelConfig {
   PairingConfig pairing;

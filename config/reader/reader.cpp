@@ -197,7 +197,7 @@ bool Table::check_range(const Key& k, const toml::node& n, double x, std::string
   if (!low && x <= k.max) return true;
   std::string r;
   const bool lo = std::isfinite(k.min), hi = std::isfinite(k.max);
-  if (lo && hi) r = "out of range (" + range_text(k) + ")";
+  if (lo && hi) r = "out of range (" + num_text(k.min) + ".." + num_text(k.max) + ")";
   else if (lo) r = std::string("must be ") + (k.min_exclusive ? "> " : ">= ") + num_text(k.min);
   else r = "must be <= " + num_text(k.max);
   errors_->add(loc(n.source()), full(k.name), std::string(what) + r);
@@ -313,56 +313,47 @@ bool Table::check_items(const Key& k, const toml::node& n, size_t count) {
   return false;
 }
 
-bool Table::get(const Key& k, std::vector<int64_t>& out) {
+template <class T, class Convert>
+bool Table::get_array(const Key& k, std::vector<T>& out, std::string_view what, Convert convert) {
   const toml::node* n = node(k);
   if (!n) return false;
   const toml::array* a = n->as_array();
   if (!a) {
-    errors_->add(loc(n->source()), full(k.name), "must be an array of integers");
+    errors_->add(loc(n->source()), full(k.name), "must be an array of " + std::string(what));
     return false;
   }
   if (!check_items(k, *n, a->size())) return false;
-  std::vector<int64_t> v;
+  std::vector<T> v;
   bool ok = true;
   for (const toml::node& e : *a) {
-    auto i = e.as_integer();
-    if (!i) {
-      errors_->add(loc(e.source()), full(k.name), "items must be integers");
-      ok = false;
-    } else if (!check_range(k, e, static_cast<double>(i->get()), "item ")) {
-      ok = false;
+    std::string why;
+    if (std::optional<T> x = convert(e, why)) {
+      v.push_back(std::move(*x));
     } else {
-      v.push_back(i->get());
+      if (!why.empty()) errors_->add(loc(e.source()), full(k.name), why);
+      ok = false;
     }
   }
   if (ok) out = std::move(v);
   return ok;
 }
 
+bool Table::get(const Key& k, std::vector<int64_t>& out) {
+  return get_array(k, out, "integers", [&](const toml::node& e, std::string& why) -> std::optional<int64_t> {
+    auto i = e.as_integer();
+    if (!i) return why = "items must be integers", std::nullopt;
+    if (!check_range(k, e, static_cast<double>(i->get()), "item ")) return std::nullopt;
+    return i->get();
+  });
+}
+
 bool Table::get(const Key& k, std::vector<double>& out) {
-  const toml::node* n = node(k);
-  if (!n) return false;
-  const toml::array* a = n->as_array();
-  if (!a) {
-    errors_->add(loc(n->source()), full(k.name), "must be an array of numbers");
-    return false;
-  }
-  if (!check_items(k, *n, a->size())) return false;
-  std::vector<double> v;
-  bool ok = true;
-  for (const toml::node& e : *a) {
+  return get_array(k, out, "numbers", [&](const toml::node& e, std::string& why) -> std::optional<double> {
     auto x = e.value<double>();  // integers too
-    if (!x || !std::isfinite(*x)) {
-      errors_->add(loc(e.source()), full(k.name), "items must be finite numbers");
-      ok = false;
-    } else if (!check_range(k, e, *x, "item ")) {
-      ok = false;
-    } else {
-      v.push_back(*x);
-    }
-  }
-  if (ok) out = std::move(v);
-  return ok;
+    if (!x || !std::isfinite(*x)) return why = "items must be finite numbers", std::nullopt;
+    if (!check_range(k, e, *x, "item ")) return std::nullopt;
+    return *x;
+  });
 }
 
 bool Table::get(const Key& k, std::array<double, 3>& out) {
@@ -375,31 +366,13 @@ bool Table::get(const Key& k, std::array<double, 3>& out) {
 }
 
 bool Table::get(const Key& k, std::vector<std::string>& out) {
-  const toml::node* n = node(k);
-  if (!n) return false;
-  const toml::array* a = n->as_array();
-  if (!a) {
-    errors_->add(loc(n->source()), full(k.name), "must be an array of strings");
-    return false;
-  }
-  if (!check_items(k, *n, a->size())) return false;
-  std::vector<std::string> v;
-  bool ok = true;
-  for (const toml::node& e : *a) {
-    auto s = e.value_exact<std::string>();
-    if (!s) {
-      errors_->add(loc(e.source()), full(k.name), "items must be strings");
-      ok = false;
-    } else if (!k.choices.empty() && std::find(k.choices.begin(), k.choices.end(), *s) == k.choices.end()) {
-      errors_->add(loc(e.source()), full(k.name),
-                   "unknown item \"" + *s + "\" (expected one of: " + quoted_list(k.choices) + ")");
-      ok = false;
-    } else {
-      v.push_back(*s);
-    }
-  }
-  if (ok) out = std::move(v);
-  return ok;
+  return get_array(k, out, "strings", [&](const toml::node& e, std::string& why) -> std::optional<std::string> {
+    auto x = e.value_exact<std::string>();
+    if (!x) return why = "items must be strings", std::nullopt;
+    if (!k.choices.empty() && std::find(k.choices.begin(), k.choices.end(), *x) == k.choices.end())
+      return why = "unknown item \"" + *x + "\" (expected one of: " + quoted_list(k.choices) + ")", std::nullopt;
+    return *x;
+  });
 }
 
 bool Table::get(const Key& k, toml::date_time& out) {

@@ -245,6 +245,10 @@ class Table {
   const toml::table* sub_table(const Key& k);
   const toml::array* sub_array(const Key& k);
   bool check_items(const Key& k, const toml::node& n, size_t count);
+  /// An array whose items `convert(node, why)` turns into T (nullopt with `why`, or with an
+  /// error already reported and `why` empty).
+  template <class T, class Convert>
+  bool get_array(const Key& k, std::vector<T>& out, std::string_view what, Convert convert);
   const toml::table* t_;
   std::string path_;
   Errors* errors_;

@@ -129,7 +129,7 @@ void TimingService::run(std::stop_token st) {
     const HostTime now = host_now();
     if (auto u = impl_->clock.poll(now)) {
       log::ClockModelState m;
-      m.state = static_cast<log::ClockState>(u->state);
+      m.state = u->state;
       m.ref_host = u->ref_host;
       m.ref_gps = u->ref_gps;
       m.drift_ppm = u->drift_ppm;

@@ -59,17 +59,6 @@ std::optional<RecordType> type_from_name(std::string_view name) {
   return std::nullopt;
 }
 
-std::string_view clock_state_name(ClockState s) {
-  switch (s) {
-    case ClockState::Free: return "FREE";
-    case ClockState::Coarse: return "COARSE";
-    case ClockState::Locking: return "LOCKING";
-    case ClockState::Locked: return "LOCKED";
-    case ClockState::Holdover: return "HOLDOVER";
-  }
-  return "UNKNOWN";
-}
-
 std::string_view device_state_name(DeviceState s) {
   switch (s) {
     case DeviceState::Connected: return "connected";

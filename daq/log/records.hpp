@@ -13,6 +13,7 @@
 #include <string_view>
 #include <vector>
 
+#include "timing/clock_state.hpp"
 #include "timing/time.hpp"
 
 namespace trolley::log {
@@ -166,9 +167,9 @@ struct TimeMessage {
   static bool decode(std::span<const std::byte> in, TimeMessage& out);
 };
 
-/// Clock-model states (docs/timing.md).
-enum class ClockState : uint8_t { Free = 0, Coarse = 1, Locking = 2, Locked = 3, Holdover = 4 };
-std::string_view clock_state_name(ClockState s);
+/// Clock-model states (docs/timing.md): the clock model's own (timing/clock_state.hpp).
+using timing::ClockState;
+using timing::clock_state_name;
 
 /// ClockModel: gps(t_host) = ref_gps + (t_host - ref_host) * (1 + drift_ppm * 1e-6).
 struct ClockModelState {

@@ -34,6 +34,14 @@ void read_common(config::Table& t, OdometerConfig& c) {
   if (t.get(kQuadrature, c.quadrature) && c.quadrature == 3) t.error("quadrature", "must be 1, 2 or 4");
 }
 
+/// An array key of exactly N indices (its declaration fixes the count and range) into `out`.
+template <class T, size_t N>
+void read_indices(config::Table& t, const Key& k, std::array<T, N>& out) {
+  std::vector<int64_t> v;
+  if (t.get(k, v))
+    for (size_t i = 0; i < N; ++i) out[i] = static_cast<T>(v[i]);
+}
+
 drivers::ParsedSensor done(OdometerConfig c) {
   drivers::ParsedSensor p;
   p.settings = std::move(c);
@@ -55,9 +63,7 @@ drivers::ParsedSensor parse_counter(config::Table& t) {
   OdometerConfig c;
   c.backend = OdometerConfig::Backend::Counter;
   t.get(kCounterDevice, c.counter_device);
-  std::vector<int64_t> ids;
-  if (t.get(kCountIds, ids))
-    for (size_t i = 0; i < 2; ++i) c.count_id[i] = static_cast<uint8_t>(ids[i]);
+  read_indices(t, kCountIds, c.count_id);
   read_common(t, c);
   return done(std::move(c));
 }
@@ -66,9 +72,7 @@ drivers::ParsedSensor parse_gpio(config::Table& t) {
   OdometerConfig c;
   c.backend = OdometerConfig::Backend::Gpio;
   t.get(kChip, c.gpio_chip);
-  std::vector<int64_t> lines;
-  if (t.get(kLines, lines))
-    for (size_t i = 0; i < 4; ++i) c.gpio_offsets[i] = static_cast<unsigned>(lines[i]);
+  read_indices(t, kLines, c.gpio_offsets);
   read_common(t, c);
   return done(std::move(c));
 }

@@ -1,8 +1,7 @@
 #include "processing/calibration/calibration.hpp"
-#include "processing/calibration/schema.hpp"
+#include "config/reader/reader.hpp"
 
 #include <cmath>
-#include <fstream>
 #include <iomanip>
 #include <sstream>
 
@@ -11,79 +10,104 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-using namespace toml_schema;
+using config::Key;
 
-void schema(SchemaReader& r, Calibration& c) {
-  r.key("calibration.trolley", string(c.trolley));
-  r.key("calibration.date", string(c.date));
-  r.key("adc.reference_channel", integer(c.reference_channel, 0, 63));
-  r.key("adc.ground_channel", integer(c.ground_channel, 0, 63));
-  r.key("adc.reference_nominal_v", number(c.reference_nominal_v, 0.1, 10.0));
-  r.key("adc.reference_tolerance_v", number(c.reference_tolerance_v, 0.0, 5.0));
-  r.key("inclinometer.delta_rad", number(c.delta_rad, -0.2, 0.2));
-  r.key("inclinometer.epsilon_rad", number(c.epsilon_rad, kPi / 2 - 0.2, kPi / 2 + 0.2));
-  auto incl = [&](const std::string& n, Inclinometer& s) {
-    r.key("inclinometer." + n + ".channel", integer(s.curve.channel, 0, 63));
-    r.key("inclinometer." + n + ".gain_rad", number(s.curve.gain, -10.0, 10.0));
-    r.key("inclinometer." + n + ".offset_rad", number(s.curve.offset, -10.0, 10.0));
-    r.key("inclinometer." + n + ".response_time_s", number(s.response_time_s, 0.0, 5.0));
-  };
-  incl("cross", c.cross);
-  incl("long", c.longitudinal);
-  auto lever = [&](const std::string& n, GaugeLever& s) {
-    r.key("gauge_lever." + n + ".channel", integer(s.curve.channel, 0, 63));
-    r.key("gauge_lever." + n + ".gain_rad", number(s.curve.gain, -10.0, 10.0));
-    r.key("gauge_lever." + n + ".offset_rad", number(s.curve.offset, -10.0, 10.0));
-    r.key("gauge_lever." + n + ".lever_length_m", number(s.lever_length_m, 0.01, 1.0));
-  };
-  lever("left", c.lever_left);
-  lever("right", c.lever_right);
-  r.key("gauge.base_m", number(c.gauge_base_m, 0.5, 2.0));
-  r.key("gauge.nominal_mm", number(c.gauge_nominal_mm, 500.0, 2000.0));
-  r.key("gauge.calibration_temperature_c", number(c.calibration_temperature_c, -50.0, 80.0));
-  r.key("gauge.dilatation_per_c", number(c.dilatation_per_c, 0.0, 1e-3));
-  auto pt = [&](const std::string& n, Characteristic& s) {
-    r.key("pt100." + n + ".channel", integer(s.channel, 0, 63));
-    r.key("pt100." + n + ".gain_c", number(s.gain, -1000.0, 1000.0));
-    r.key("pt100." + n + ".offset_c", number(s.offset, -1000.0, 1000.0));
-  };
-  pt("box", c.pt100_box);
-  pt("ambient", c.pt100_ambient);
-  r.key("odometer.counts_per_rev", integer(c.counts_per_rev, 1, 1 << 24));
-  r.key("odometer.wheel_radius_left_m", number(c.wheel_radius_left_m, 0.005, 1.0));
-  r.key("odometer.wheel_radius_right_m", number(c.wheel_radius_right_m, 0.005, 1.0));
-  r.key("boresight.antenna_body_m", vec3(c.antenna_body_m, 10.0));
-  r.key("boresight.prism_body_m", vec3(c.prism_body_m, 10.0));
-  r.key("trolley.wheelbase_m", number(c.wheelbase_m, 0.2, 5.0));
-  r.key("trolley.cant_base_mm", number(c.cant_base_mm, 500.0, 2500.0));
+Key num(const char* name, double lo, double hi) { return Key::number(name).range(lo, hi); }
+/// A channel's linear characteristic: channel, gain_<unit>, offset_<unit> (rad: +-10,
+/// degrees C: +-1000).
+void read_curve(config::Table& u, Characteristic& c, const std::string& unit) {
+  const double limit = unit == "rad" ? 10.0 : 1000.0;
+  u.get(Key::integer("channel").range(0, 63), c.channel);
+  u.get(Key::number("gain_" + unit).range(-limit, limit), c.gain);
+  u.get(Key::number("offset_" + unit).range(-limit, limit), c.offset);
+}
+
+void read_calibration(config::Table& r, Calibration& c) {
+  r.table(Key::table("calibration"), [&](config::Table& t) {
+    t.get(Key::string("trolley"), c.trolley);
+    t.get(Key::string("date"), c.date);
+  });
+  r.table(Key::table("adc"), [&](config::Table& t) {
+    t.get(Key::integer("reference_channel").range(0, 63), c.reference_channel);
+    t.get(Key::integer("ground_channel").range(0, 63), c.ground_channel);
+    t.get(num("reference_nominal_v", 0.1, 10.0), c.reference_nominal_v);
+    t.get(num("reference_tolerance_v", 0.0, 5.0), c.reference_tolerance_v);
+    if (c.reference_channel == c.ground_channel) t.error("ground_channel", "equals reference_channel");
+  });
+  r.table(Key::table("inclinometer"), [&](config::Table& t) {
+    t.get(num("delta_rad", -0.2, 0.2), c.delta_rad);
+    t.get(num("epsilon_rad", kPi / 2 - 0.2, kPi / 2 + 0.2), c.epsilon_rad);
+    auto incl = [&](const char* n, Inclinometer& s) {
+      t.table(Key::table(n), [&](config::Table& u) {
+        read_curve(u, s.curve, "rad");
+        u.get(num("response_time_s", 0.0, 5.0), s.response_time_s);
+      });
+    };
+    incl("cross", c.cross);
+    incl("long", c.longitudinal);
+  });
+  r.table(Key::table("gauge_lever"), [&](config::Table& t) {
+    auto lever = [&](const char* n, GaugeLever& s) {
+      t.table(Key::table(n), [&](config::Table& u) {
+        read_curve(u, s.curve, "rad");
+        u.get(num("lever_length_m", 0.01, 1.0), s.lever_length_m);
+      });
+    };
+    lever("left", c.lever_left);
+    lever("right", c.lever_right);
+  });
+  r.table(Key::table("gauge"), [&](config::Table& t) {
+    t.get(num("base_m", 0.5, 2.0), c.gauge_base_m);
+    t.get(num("nominal_mm", 500.0, 2000.0), c.gauge_nominal_mm);
+    t.get(num("calibration_temperature_c", -50.0, 80.0), c.calibration_temperature_c);
+    t.get(num("dilatation_per_c", 0.0, 1e-3), c.dilatation_per_c);
+  });
+  r.table(Key::table("pt100"), [&](config::Table& t) {
+    auto pt = [&](const char* n, Characteristic& s) {
+      t.table(Key::table(n), [&](config::Table& u) { read_curve(u, s, "c"); });
+    };
+    pt("box", c.pt100_box);
+    pt("ambient", c.pt100_ambient);
+  });
+  r.table(Key::table("odometer"), [&](config::Table& t) {
+    t.get(Key::integer("counts_per_rev").range(1, 1 << 24), c.counts_per_rev);
+    t.get(num("wheel_radius_left_m", 0.005, 1.0), c.wheel_radius_left_m);
+    t.get(num("wheel_radius_right_m", 0.005, 1.0), c.wheel_radius_right_m);
+  });
+  r.table(Key::table("boresight"), [&](config::Table& t) {
+    t.get(Key::array("antenna_body_m", config::Type::NumberArray).range(-10.0, 10.0), c.antenna_body_m);
+    t.get(Key::array("prism_body_m", config::Type::NumberArray).range(-10.0, 10.0), c.prism_body_m);
+  });
+  r.table(Key::table("trolley"), [&](config::Table& t) {
+    t.get(num("wheelbase_m", 0.2, 5.0), c.wheelbase_m);
+    t.get(num("cant_base_mm", 500.0, 2500.0), c.cant_base_mm);
+  });
+  r.finish();
 }
 
 }  // namespace
 
 ParseResult parse(std::string_view text, std::string_view source_name) {
   ParseResult out;
-  toml_schema::SchemaReader reader{std::string(source_name)};
-  schema(reader, out.calibration);
-  if (!reader.parse_and_run(text, out.error)) return out;
-  const auto& c = out.calibration;
-  if (c.reference_channel == c.ground_channel) {
-    out.error = std::string(source_name) + ":0: adc.ground_channel: equals reference_channel";
-    return out;
+  config::Errors errors{std::string(source_name)};
+  if (auto doc = config::Document::parse(text, std::string(source_name), errors)) {
+    config::Table root(doc->root(), "", errors);
+    read_calibration(root, out.calibration);
   }
-  out.ok = true;
+  out.error = errors.text();
+  out.ok = errors.empty();
   return out;
 }
 
 ParseResult load(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) {
+  config::Errors errors(path);
+  std::string text;
+  if (!config::read_file(path, text, errors)) {
     ParseResult r;
-    r.error = path + ":0: (file): cannot open";
+    r.error = errors.text();
     return r;
   }
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return parse(ss.str(), path);
+  return parse(text, path);
 }
 
 std::string to_toml(const Calibration& c) {

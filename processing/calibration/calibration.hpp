@@ -65,7 +65,7 @@ struct Calibration {
 struct ParseResult {
   bool ok = false;
   Calibration calibration;
-  std::string error;  ///< `source:line: key: reason` when !ok
+  std::string error;  ///< every error, one per line, `source:line:col: key: reason`, when !ok
 };
 
 /// Parses calibration TOML text. `source_name` is used in error messages (a path, or

@@ -1,12 +1,14 @@
 #pragma once
-// A strict reader for TOML configuration files with a fixed schema: every known key path has a
-// setter that checks type and range; anything else is an error reported as
-// `source:line: key: reason`. Used by calibration.toml and the processing configuration.
+// Dotted-path key tables ("gauge.base_m") over the project's one TOML reader (config/reader/):
+// each known key path has a setter that reads it with a config::Key (type, range); everything
+// else is `unknown key`; every error is `source:line:col: key: reason`, all of them at once.
+// Used by the processing configuration (processing/pipeline/config.cpp).
 #include <array>
 #include <functional>
 #include <map>
 #include <string>
-#include <toml++/toml.h>
+
+#include "config/reader/reader.hpp"
 
 namespace trolley::toml_schema {
 
@@ -14,26 +16,22 @@ class SchemaReader {
  public:
   explicit SchemaReader(std::string source) : source_(std::move(source)) {}
 
-  /// Setter for one key path ("gauge.base_m"); returns false with `why` on a bad value.
-  using Setter = std::function<bool(const toml::node&, std::string& why)>;
+  /// Reads one key (its last path component `key`) from the table that holds it.
+  using Setter = std::function<void(config::Table& table, const std::string& key)>;
   void key(const std::string& path, Setter s) { setters_[path] = std::move(s); }
 
-  /// Applies the document; false with `error` at the first unknown key or bad value.
-  bool run(const toml::table& root, std::string& error) { return walk(root, "", error); }
-
-  /// Parses `text` and applies it; syntax errors are reported as `source:line: (syntax): ...`.
+  /// Parses `text` and applies it; false with `error` (every error, one per line) on any error.
   bool parse_and_run(std::string_view text, std::string& error);
 
  private:
-  std::string where(const toml::node& n, const std::string& path) const;
-  bool walk(const toml::table& t, const std::string& prefix, std::string& error);
+  void walk(config::Table& t, const std::string& prefix);
   bool is_table_prefix(const std::string& path) const;
 
   std::string source_;
   std::map<std::string, Setter> setters_;
 };
 
-/// Setters for the common value kinds; the referenced variable must outlive run().
+/// Setters for the common value kinds; the referenced variable must outlive parse_and_run().
 SchemaReader::Setter number(double& out, double lo, double hi);
 SchemaReader::Setter integer(int& out, int lo, int hi);
 SchemaReader::Setter boolean(bool& out);

@@ -1,10 +1,12 @@
 // trolley-log info RUN [--json]: what a run holds — manifest, sources, record counts per source
 // and type, time spans, gaps, sequence continuity, damage, and the verify verdict.
+#include <algorithm>
 #include <cstdio>
 #include <string>
 #include <vector>
 
 #include "daq/log/record_json.hpp"
+#include "drivers/kinds/kinds.hpp"
 #include "daq/log/summary.hpp"
 #include "timing/utc.hpp"
 #include "tools/trolley-log/command.hpp"
@@ -160,6 +162,15 @@ int info(const std::vector<std::string>& args) {
     std::string types;
     for (const auto& [t, n] : src.records_by_type) types += " " + type_label(t) + "=" + std::to_string(n);
     std::printf("      types:%s\n", types.c_str());
+    // Record types the source's kind does not declare (drivers/<family>/kind.cpp) are suspect.
+    if (const drivers::SensorKind* k = drivers::find_kind(kind)) {
+      std::string odd;
+      for (const auto& [t, n] : src.records_by_type)
+        if (std::none_of(k->records.begin(), k->records.end(),
+                         [t = t](log::RecordType r) { return static_cast<uint16_t>(r) == t; }))
+          odd += " " + type_label(t);
+      if (!odd.empty()) std::printf("      not written by %s:%s\n", kind.c_str(), odd.c_str());
+    }
     if (src.gaps)
       std::printf("      gaps: %llu, lost %llu records / %llu bytes\n", static_cast<unsigned long long>(src.gaps),
                   static_cast<unsigned long long>(src.gap_lost_records), static_cast<unsigned long long>(src.gap_lost_bytes));

@@ -1,5 +1,6 @@
 // trolleyctl: the operator's command line for trolleyd (docs/control-protocol.md,
 // docs/operator-guide.md).
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -7,6 +8,7 @@
 
 #include "daq/core/config.hpp"
 #include "daq/core/control.hpp"
+#include "drivers/kinds/kinds.hpp"
 
 namespace {
 
@@ -72,10 +74,25 @@ void print_status(const json& r) {
       ring = fmt(s["ring"], "fill", "%.1f", 100.0);
       lost = fmt(s["ring"], "lost_records", "%.0f");
     }
+    // The kind's declaration (drivers/<family>/kind.cpp) says which counters it keeps: a column
+    // it does not keep shows "-", its other counters follow on their own line.
+    const trolley::drivers::SensorKind* kind = trolley::drivers::find_kind(s.value("kind", ""));
+    auto keeps = [&](trolley::drivers::Counter c) {
+      return !kind || std::find(kind->counters.begin(), kind->counters.end(), c) != kind->counters.end();
+    };
+    const std::string state = s.value("state", "") + (s.value("health", "ok") == "stale" ? " (stale)" : "");
     std::printf("%-10s %-17s %-13s %9s %9s %7s %7s %6s %6s %s\n", s.value("name", "").c_str(),
-                s.value("kind", "").c_str(), s.value("state", "").c_str(), fmt(s, "records", "%.0f").c_str(),
+                s.value("kind", "").c_str(), state.c_str(), fmt(s, "records", "%.0f").c_str(),
                 fmt(s, "rate_hz", "%.2f").c_str(), fmt(s, "last_record_age_s", "%.2f").c_str(),
-                fmt(s, "errors", "%.0f").c_str(), fmt(s, "decode_errors", "%.0f").c_str(), ring.c_str(), lost.c_str());
+                fmt(s, "errors", "%.0f").c_str(),
+                keeps(trolley::drivers::Counter::DecodeErrors) ? fmt(s, "decode_errors", "%.0f").c_str() : "-",
+                ring.c_str(), lost.c_str());
+    std::string more;
+    for (auto c : {trolley::drivers::Counter::Bytes, trolley::drivers::Counter::Reconnects}) {
+      const std::string key(trolley::drivers::counter_name(c));
+      if (kind && keeps(c)) more += (more.empty() ? "" : ", ") + key + " " + fmt(s, key.c_str(), "%.0f");
+    }
+    if (!more.empty()) std::printf("           %s\n", more.c_str());
     if (!s.value("last_error", "").empty()) std::printf("           last error: %s\n", s.value("last_error", "").c_str());
   }
   if (r.contains("disk")) {

@@ -174,12 +174,12 @@ TEST(ProcessE2E, ErrorsHaveClearMessagesAndExitCodes) {
   fs::create_directories(empty);
   r = sh(proc() + " run " + empty.string() + " -o " + tmp("y").string() + " --quiet");
   EXPECT_EQ(r.code, 1) << r.out;
-  // Unknown configuration key: file:line: key.
+  // Unknown configuration key: file:line:col: key.
   const auto cfg = tmp("bad.toml");
   std::ofstream(cfg) << "[filter]\nsigma_odometer_m = 0.01\nsigma_odomter_m = 0.02\n";
   r = sh(proc() + " run " + f.run.string() + " -o " + tmp("z").string() + " --config " + cfg.string());
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.out.find(cfg.string() + ":3: filter.sigma_odomter_m: unknown key"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(cfg.string() + ":3:1: filter.sigma_odomter_m: unknown key"), std::string::npos) << r.out;
   // A calibration naming a channel the run does not have.
   const auto cal = tmp("cal.toml");
   std::ofstream(cal) << "[pt100.ambient]\nchannel = 9\n";

@@ -32,18 +32,27 @@ TEST(Calibration, RoundTripsThroughToToml) {
 TEST(Calibration, ErrorsNameFileLineAndKey) {
   auto r = parse("[gauge]\nbase_m = 1.4\nbass_m = 2\n", "cal.toml");
   ASSERT_FALSE(r.ok);
-  EXPECT_EQ(r.error, "cal.toml:3: gauge.bass_m: unknown key");
+  EXPECT_EQ(r.error, "cal.toml:3:1: gauge.bass_m: unknown key");
   r = parse("[odometer]\n\ncounts_per_rev = \"8000\"\n", "cal.toml");
   ASSERT_FALSE(r.ok);
-  EXPECT_EQ(r.error, "cal.toml:3: odometer.counts_per_rev: expected an integer");
+  EXPECT_EQ(r.error, "cal.toml:3:18: odometer.counts_per_rev: must be an integer");
   r = parse("[gauge]\nbase_m = 7.0\n", "c");
   ASSERT_FALSE(r.ok);
-  EXPECT_NE(r.error.find("c:2: gauge.base_m: value 7 outside"), std::string::npos) << r.error;
+  EXPECT_EQ(r.error, "c:2:10: gauge.base_m: out of range (0.5..2)");
   r = parse("[boresight]\nantenna_body_m = [0, 1]\n", "c");
   EXPECT_FALSE(r.ok);
   r = parse("[nonsense]\nx = 1\n", "c");
   ASSERT_FALSE(r.ok);
-  EXPECT_EQ(r.error, "c:1: nonsense: unknown key");  // the unknown table itself
+  EXPECT_EQ(r.error, "c:1:2: nonsense: unknown key");  // the unknown table itself
+  // Every error at once, in file order.
+  r = parse("[adc]\nreference_channel = 2\nground_channel = 2\n[gauge]\nbase_m = \"wide\"\n[boresight]\n"
+            "prism_body_m = [0, 0, 11]\n",
+            "c");
+  ASSERT_FALSE(r.ok);
+  EXPECT_EQ(r.error,
+            "c:3:18: adc.ground_channel: equals reference_channel\n"
+            "c:5:10: gauge.base_m: must be a number\n"
+            "c:7:23: boresight.prism_body_m: item out of range (-10..10)");
   r = parse("[gauge\n", "c");
   ASSERT_FALSE(r.ok);
   EXPECT_NE(r.error.find("c:1:"), std::string::npos);

@@ -86,7 +86,7 @@ void write_run(const fs::path& dir, const SyntheticRun& run) {
     if (auto u = cd.poll(e.t)) {
       payload.clear();
       log::ClockModelState c;
-      c.state = static_cast<log::ClockState>(u->state);
+      c.state = u->state;
       c.ref_host = u->ref_host;
       c.ref_gps = u->ref_gps;
       c.drift_ppm = u->drift_ppm;
