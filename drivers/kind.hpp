@@ -57,6 +57,18 @@ struct SensorKind {
   std::unique_ptr<Driver> (*build)(const ParsedSensor& parsed, const BuildContext& ctx, std::string& error) = nullptr;
 };
 
+/// The usual factory: the kind's settings are the driver's configuration struct `Config`, checked
+/// by the family's `validate(const Config&)` ("" = usable) and handed to `DriverT(Config, sink)`.
+template <class Config, class DriverT>
+std::unique_ptr<Driver> build_validated(const ParsedSensor& parsed, const BuildContext& ctx, std::string& error) {
+  const auto& c = std::any_cast<const Config&>(parsed.settings);
+  if (std::string why = validate(c); !why.empty()) {
+    error = why;
+    return nullptr;
+  }
+  return std::make_unique<DriverT>(c, ctx.sink);
+}
+
 /// "ok", "stale" (no record for stale_after_s), or the driver's own state when it is not
 /// connected ("disconnected", "error", "starting").
 std::string health(const SensorKind& kind, std::string_view state, double last_record_age_s);

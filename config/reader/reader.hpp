@@ -16,6 +16,7 @@
 #include <string>
 #include <string_view>
 #include <toml++/toml.h>
+#include <type_traits>
 #include <utility>
 #include <variant>
 #include <vector>

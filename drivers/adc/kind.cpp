@@ -102,15 +102,6 @@ drivers::ParsedSensor parse_iio(config::Table& t) {
   return p;
 }
 
-std::unique_ptr<drivers::Driver> build(const drivers::ParsedSensor& p, const drivers::BuildContext& ctx, std::string& error) {
-  const auto& c = std::any_cast<const AdcConfig&>(p.settings);
-  if (std::string why = validate(c); !why.empty()) {
-    error = why;
-    return nullptr;
-  }
-  return std::make_unique<AdcDriver>(c, ctx.sink);
-}
-
 const std::vector<log::RecordType> kRecords = {log::RecordType::AdcFrame, log::RecordType::DeviceStatus};
 const std::vector<drivers::Counter> kCounters = {drivers::Counter::Records, drivers::Counter::Errors,
                                                  drivers::Counter::Reconnects};
@@ -142,7 +133,7 @@ const drivers::SensorKind& adc_modbus_kind() {
                  "unit_id = 1\n"
                  "rate_hz = 20\n",
       .parse = parse_modbus,
-      .build = build,
+      .build = drivers::build_validated<AdcConfig, AdcDriver>,
   };
   return k;
 }
@@ -163,7 +154,7 @@ const drivers::SensorKind& adc_iio_kind() {
                  "rate_hz = 100\n"
                  "channels = [ { name = \"incl_cross\", address = 0 } ]\n",
       .parse = parse_iio,
-      .build = build,
+      .build = drivers::build_validated<AdcConfig, AdcDriver>,
   };
   return k;
 }

@@ -77,15 +77,6 @@ drivers::ParsedSensor parse_gpio(config::Table& t) {
   return done(std::move(c));
 }
 
-std::unique_ptr<drivers::Driver> build(const drivers::ParsedSensor& p, const drivers::BuildContext& ctx, std::string& error) {
-  const auto& c = std::any_cast<const OdometerConfig&>(p.settings);
-  if (std::string why = validate(c); !why.empty()) {
-    error = why;
-    return nullptr;
-  }
-  return std::make_unique<OdometerDriver>(c, ctx.sink);
-}
-
 const std::vector<log::RecordType> kRecords = {log::RecordType::OdometerSample, log::RecordType::DeviceStatus};
 const std::vector<drivers::Counter> kCounters = {drivers::Counter::Records, drivers::Counter::Errors,
                                                  drivers::Counter::Reconnects};
@@ -104,7 +95,7 @@ drivers::SensorKind kind(std::string_view name, std::string_view summary, std::v
       .stale_after_s = kStaleAfterS,
       .example = example,
       .parse = parse,
-      .build = build,
+      .build = drivers::build_validated<OdometerConfig, OdometerDriver>,
   };
 }
 

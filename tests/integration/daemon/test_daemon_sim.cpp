@@ -186,6 +186,8 @@ TEST(DaemonSim, EndToEndRecordMatchesTheSimulatedTrolley) {
   // Status while recording had live rates and no errors.
   EXPECT_EQ(r.sensor_status("adc")["errors"], 0);
   EXPECT_NEAR(r.sensor_status("adc")["rate_hz"].get<double>(), kAdcRateHz, 2.0);
+  // Every sensor delivering: healthy by its kind's rule (drivers/<family>/kind.cpp).
+  for (const char* name : {"gps0", "adc", "odo"}) EXPECT_EQ(r.sensor_status(name)["health"], "ok") << name;
   EXPECT_EQ(r.status_at_end["clock"]["state"], "LOCKED");
   std::printf("e2e: %.1f s recorded, %llu ADC frames, %llu odometer samples, %llu fixes, %llu pulses; "
               "LOCKED %.2f s after the first pulse; worst ADC GPS tag error %.1f us over %llu frames\n",
