@@ -1,7 +1,7 @@
 #pragma once
 // A sensor kind, declared once in its family's folder (drivers/<family>/kind.cpp): its name, its
 // configuration keys, how its driver is built, the records it writes, its counters and its
-// health. The registration list (drivers/kinds/kinds.cpp) names every kind; trolleyd's
+// health. The registration list (drivers/registry.hpp) names every kind; trolleyd's
 // configuration, --check-config, --list-kinds, `trolleyctl status` and `trolley-log info` learn
 // of a kind only from here. docs/adding-a-sensor.md walks through adding one.
 #include <any>

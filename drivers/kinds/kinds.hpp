@@ -1,17 +1,17 @@
 #pragma once
-// The registered sensor kinds (drivers/kinds/kinds.cpp holds the list, one line per kind) and
-// what every [[sensor]] table has besides its kind's keys.
+// What all sensor kinds share: look-up by name over the registration list (drivers/registry.hpp,
+// one line per kind), the keys every [[sensor]] table has besides its kind's, and the text of
+// `trolleyd --list-kinds`.
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "config/reader/reader.hpp"
 #include "drivers/kind.hpp"
+#include "drivers/registry.hpp"
 
 namespace trolley::drivers {
 
-/// Every registered kind, in registration order.
-const std::vector<const SensorKind*>& sensor_kinds();
 /// The kind called `name`; nullptr when there is none.
 const SensorKind* find_kind(std::string_view name);
 /// "nmea-gps, adc-modbus, ..." (for error messages).

@@ -1,13 +1,18 @@
-#include "drivers/kinds/kinds.hpp"
+#pragma once
+// The registration list of sensor kinds: one line per kind. Each kind is declared in its
+// family's folder (drivers/<family>/kind.cpp, see drivers/kind.hpp); adding a kind touches that
+// folder and one line here. Being a top-level drivers/ header, it may name every family.
+#include <vector>
 
 #include "drivers/adc/kind.hpp"
+#include "drivers/kind.hpp"
 #include "drivers/nmea/kind.hpp"
 #include "drivers/odometer/kind.hpp"
 
 namespace trolley::drivers {
 
-const std::vector<const SensorKind*>& sensor_kinds() {
-  // The registration list: one line per kind; its family's kind.cpp declares everything else.
+/// Every registered kind, in registration order.
+inline const std::vector<const SensorKind*>& sensor_kinds() {
   static const std::vector<const SensorKind*> kinds = {
       &nmea::nmea_gps_kind(),
       &adc::adc_modbus_kind(),
