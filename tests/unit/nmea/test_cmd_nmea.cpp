@@ -35,7 +35,7 @@ std::vector<nlohmann::json> run_tool(const std::string& args) {
 }  // namespace
 
 TEST(TrolleyLogNmea, DecodesTrimbleSample) {
-  const auto lines = run_tool("../shared/data/external/trimble/trimble_nmea.log");
+  const auto lines = run_tool("tests/data/external/trimble/trimble_nmea.log");
   ASSERT_EQ(lines.size(), 21u);
   int pjk = 0, ggk = 0;
   for (const auto& j : lines) {
@@ -67,7 +67,7 @@ TEST(TrolleyLogNmea, DecodesTrimbleSample) {
 }
 
 TEST(TrolleyLogNmea, GpsdLogCommentsAreSkippedAndOffsetsPointAtTheDollar) {
-  const auto lines = run_tool("../shared/data/external/gpsd/nmea-fuzzy-cases.log");
+  const auto lines = run_tool("tests/data/external/gpsd/nmea-fuzzy-cases.log");
   ASSERT_EQ(lines.size(), 28u);  // 28 sentences after the '#' header, no comment reported
   for (const auto& j : lines) {
     EXPECT_EQ(j["checksum"], "ok") << j.dump();
@@ -78,7 +78,7 @@ TEST(TrolleyLogNmea, GpsdLogCommentsAreSkippedAndOffsetsPointAtTheDollar) {
   EXPECT_DOUBLE_EQ(lines[0]["alt_msl_m"].get<double>(), 278.020);
   EXPECT_EQ(lines[1]["date"], "2020-03-18");
   // Offset of the first '$' in the file: after the 8 comment lines.
-  std::FILE* f = std::fopen("../shared/data/external/gpsd/nmea-fuzzy-cases.log", "rb");
+  std::FILE* f = std::fopen("tests/data/external/gpsd/nmea-fuzzy-cases.log", "rb");
   ASSERT_NE(f, nullptr);
   std::fseek(f, lines[0]["offset"].get<long>(), SEEK_SET);
   EXPECT_EQ(std::fgetc(f), '$');
@@ -92,7 +92,7 @@ TEST(TrolleyLogNmea, EveryGpsdSampleDecodesCompletely) {
   // grep -c '^\$' per log; isync + 1: its collided line holds two start characters
   const size_t sentences[] = {135, 28, 244, 75, 1024, 1015};
   for (size_t i = 0; i < std::size(logs); ++i) {
-    const auto lines = run_tool(std::string("../shared/data/external/gpsd/") + logs[i] + ".log");
+    const auto lines = run_tool(std::string("tests/data/external/gpsd/") + logs[i] + ".log");
     EXPECT_EQ(lines.size(), sentences[i]) << logs[i];
     int untrusted = 0;
     for (const auto& j : lines) {

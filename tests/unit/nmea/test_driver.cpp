@@ -173,7 +173,7 @@ const std::string kRmc = "$GPRMC,132820.60,A,4134.49821229,N,09345.03351845,W,3.
 
 TEST(NmeaEpoch, GpsdFuzzyCasesGiveOneFixPerEpochAtTheRightGpsTime) {
   EpochAssembler a({7, GpsTime::from_ns(1268573318 * kS)});
-  std::istringstream in(sentences_of("../shared/data/external/gpsd/nmea-fuzzy-cases.log"));
+  std::istringstream in(sentences_of("tests/data/external/gpsd/nmea-fuzzy-cases.log"));
   std::string line;
   std::vector<log::GpsFix> fixes;
   int time_messages = 0;
@@ -210,7 +210,7 @@ TEST(NmeaEpoch, GpsdFuzzyCasesGiveOneFixPerEpochAtTheRightGpsTime) {
 TEST(NmeaEpoch, GstSigmasJoinTheirEpochAndGgaOnlyEpochsTakeTheLastDate) {
   // iSync (u-blox): RMC, GGA, GST, ZDA per second, 2016-02-03 (GPS-UTC 17 s).
   EpochAssembler a({0, GpsTime::from_ns(1138540536 * kS)});
-  std::istringstream in(sentences_of("../shared/data/external/gpsd/isync.log"));
+  std::istringstream in(sentences_of("tests/data/external/gpsd/isync.log"));
   std::string line;
   std::vector<log::GpsFix> fixes;
   while (std::getline(in, line)) {
@@ -266,7 +266,7 @@ TEST(NmeaEpoch, NoFixNoTimeMessageAndNoFixRecord) {
 }
 
 TEST(NmeaDriverFake, RawBytesAreLoggedExactlyWithTheReadStamps) {
-  const std::string data = sentences_of("../shared/data/external/gpsd/nmea-rtk.log");
+  const std::string data = sentences_of("tests/data/external/gpsd/nmea-rtk.log");
   std::deque<FakeStream::Step> script;
   std::string sent;
   int64_t t = 1000 * kS;
@@ -396,7 +396,7 @@ TEST(NmeaDriverPty, DecodesSentencesWrittenToAPseudoTerminal) {
   cfg.on_fix = [&](const log::GpsFix&, HostTime) { ++fixes; };
   NmeaDriver d(port, sink, cfg);
   std::jthread t([&](std::stop_token st) { d.run(st); });
-  const std::string data = sentences_of("../shared/data/external/gpsd/nmea-fuzzy-cases.log");
+  const std::string data = sentences_of("tests/data/external/gpsd/nmea-fuzzy-cases.log");
   for (int i = 0; i < 2000 && d.status().state != "connected"; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(5));
   ASSERT_EQ(d.status().state, "connected");
   ASSERT_EQ(write(master, data.data(), data.size()), static_cast<ssize_t>(data.size()));

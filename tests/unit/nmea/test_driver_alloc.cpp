@@ -79,7 +79,7 @@ class MemoryStream final : public io::ByteStream {
 }  // namespace
 
 TEST(NmeaDriverAlloc, NoAllocationPerByteOrPerGoodSentence) {
-  std::istringstream in(nmea::test::read_file("../shared/data/external/gpsd/ublox-zed-f9p-nmea.log"));
+  std::istringstream in(nmea::test::read_file("tests/data/external/gpsd/ublox-zed-f9p-nmea.log"));
   std::string line, data;
   while (std::getline(in, line))
     if (!line.empty() && line[0] == '$') data += line + "\n";

@@ -31,7 +31,7 @@ std::string all_external_bytes() {
   std::string s;
   for (const char* f : {"gpsd/isync.log", "gpsd/nmea-fuzzy-cases.log", "gpsd/nmea-rtk.log", "gpsd/polarx2.log",
                         "gpsd/skytraq-dgps.log", "gpsd/ublox-zed-f9p-nmea.log", "trimble/trimble_nmea.log"})
-    s += read_file(std::string("../shared/data/external/") + f);
+    s += read_file(std::string("tests/data/external/") + f);
   return s;
 }
 
@@ -214,7 +214,7 @@ TEST(NmeaFramer, RandomGarbageNeverProducesATrustedFrameByAccidentOfLength) {
 
 TEST(NmeaFramer, InterleavedGarbageAroundRealSentencesKeepsEveryRealSentence) {
   // Real sentences with random garbage (no start/terminator bytes) after each line end.
-  const std::string data = read_file("../shared/data/external/gpsd/nmea-rtk.log");
+  const std::string data = read_file("tests/data/external/gpsd/nmea-rtk.log");
   std::mt19937 rng(99);
   std::uniform_int_distribution<int> ch(0x80, 0xff);
   std::uniform_int_distribution<int> n(0, 12);

@@ -1,4 +1,4 @@
-// The NMEA codec against gpsd's regression suite (../shared/data/external/gpsd/, see its
+// The NMEA codec against gpsd's regression suite (tests/data/external/gpsd/, see its
 // PROVENANCE.md): real receiver byte streams (*.log) and, in *.log.chk, each sentence gpsd
 // accepted echoed, followed by the JSON reports gpsd produced after it.
 //
@@ -38,7 +38,7 @@ using trolley::nmea::test::read_file;
 
 namespace {
 
-const char* kGpsdDir = "../shared/data/external/gpsd";
+const char* kGpsdDir = "tests/data/external/gpsd";
 
 struct ChkEntry {
   std::string sentence;

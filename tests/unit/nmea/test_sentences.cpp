@@ -1,5 +1,5 @@
 // NMEA sentence decoders: Trimble PTNL values from the text of the pynmeagps fixture file
-// (../shared/data/external/trimble/trimble_nmea.log), absent fields, talkers, field errors.
+// (tests/data/external/trimble/trimble_nmea.log), absent fields, talkers, field errors.
 // Expected values are read off the sentences by hand (degrees = dd + mm.mmmm / 60).
 #include <gtest/gtest.h>
 
@@ -16,7 +16,7 @@ namespace {
 
 std::vector<std::string> trimble_lines() {
   std::vector<std::string> out;
-  std::istringstream in(read_file("../shared/data/external/trimble/trimble_nmea.log"));
+  std::istringstream in(read_file("tests/data/external/trimble/trimble_nmea.log"));
   std::string line;
   while (std::getline(in, line)) {
     while (!line.empty() && (line.back() == '\r' || line.back() == '\n')) line.pop_back();
