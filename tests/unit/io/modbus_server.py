@@ -19,7 +19,7 @@ runs:
   "exception": true               answer every read with exception 2 (illegal data address)
 Every read is appended to FILE + ".log" as "fc address count" lines.
 """
-import argparse, json, os, sys, threading, time, select, tty
+import argparse, asyncio, json, os, sys, threading, time, select, tty
 
 from pymodbus.datastore import ModbusServerContext, ModbusSlaveContext
 from pymodbus.datastore.store import BaseModbusDataBlock
@@ -128,17 +128,28 @@ def main():
         from pymodbus.server import StartTcpServer
         StartTcpServer(context=context, address=("127.0.0.1", args.tcp), ignore_missing_slaves=True)
     else:
-        from pymodbus.server import StartSerialServer
-        from pymodbus.transaction import ModbusRtuFramer
-        m1, s1 = os.openpty()   # server side
-        m2, s2 = os.openpty()   # client side
-        for fd in (m1, s1, m2, s2):
-            tty.setraw(fd)
-        server_path, client_path = os.ttyname(s1), os.ttyname(s2)
-        threading.Thread(target=relay, args=(m1, m2), daemon=True).start()
-        print("PORT", client_path, flush=True)
-        StartSerialServer(context=context, framer=ModbusRtuFramer, port=server_path,
-                          baudrate=args.baud, timeout=0.005, ignore_missing_slaves=True)
+        asyncio.run(serve_rtu(context, args.baud))
+
+
+async def serve_rtu(context, baud):
+    """RTU on a pty pair. "PORT" is printed only once the server has opened its end: opening a
+    serial port flushes its input (pyserial), so a request sent before would be lost."""
+    from pymodbus.server import StartAsyncSerialServer
+    from pymodbus.transaction import ModbusRtuFramer
+    m1, s1 = os.openpty()   # server side
+    m2, s2 = os.openpty()   # client side
+    for fd in (m1, s1, m2, s2):
+        tty.setraw(fd)
+    server_path, client_path = os.ttyname(s1), os.ttyname(s2)
+    threading.Thread(target=relay, args=(m1, m2), daemon=True).start()
+    server = await StartAsyncSerialServer(context=context, framer=ModbusRtuFramer, port=server_path,
+                                          baudrate=baud, timeout=0.005, ignore_missing_slaves=True,
+                                          defer_start=True)
+    await server.start()
+    if server.transport is None:
+        sys.exit(f"modbus_server: cannot open {server_path}")
+    print("PORT", client_path, flush=True)
+    await server.serve_forever()
 
 
 if __name__ == "__main__":

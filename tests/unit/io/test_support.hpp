@@ -4,6 +4,7 @@
 // temporary directories. Header-only; tests only.
 #include <fcntl.h>
 #include <netinet/in.h>
+#include <poll.h>
 #include <signal.h>
 #include <spawn.h>
 #include <stdlib.h>
@@ -166,14 +167,20 @@ class PyModbusServer {
     return 0;
   }
 
-  /// Starts an RTU slave on a pty pair; returns the client's device path ("" on failure).
+  /// Starts an RTU slave on a pty pair; returns the client's device path ("" on failure or when
+  /// the slave says nothing for 10 s). The slave prints the path once its own end is open.
   std::string start_rtu(uint32_t baud) {
     if (!spawn({"--rtu", "--baud", std::to_string(baud)}, true)) return {};
     std::string line;
-    char c;
-    while (::read(out_fd_, &c, 1) == 1 && c != '\n') line += c;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    for (char c = 0; c != '\n';) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+      pollfd p{out_fd_, POLLIN, 0};
+      if (left.count() <= 0 || ::poll(&p, 1, static_cast<int>(left.count())) <= 0) return {};
+      if (::read(out_fd_, &c, 1) != 1) return {};
+      if (c != '\n') line += c;
+    }
     if (line.rfind("PORT ", 0) != 0) return {};
-    std::this_thread::sleep_for(std::chrono::milliseconds(700));  // let the server open its end
     return line.substr(5);
   }
 

@@ -1,12 +1,15 @@
 // run_devices(), the whole `trolley-sim devices` mode: it ends by itself at the scenario's end,
 // on SIGTERM, and on a stop request, and removes its symlink every time.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <poll.h>
 #include <signal.h>
 #include <unistd.h>
 
 #include <atomic>
 #include <chrono>
 #include <filesystem>
+#include <thread>
 
 #include "helpers.hpp"
 
@@ -40,6 +43,28 @@ double seconds_since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
 
+/// Polls `pred` every 10 ms until it holds or `timeout_s` passed; returns whether it held.
+template <class Pred>
+bool wait_until(Pred pred, double timeout_s) {
+  const auto t0 = std::chrono::steady_clock::now();
+  while (!pred()) {
+    if (seconds_since(t0) > timeout_s) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return true;
+}
+
+/// Whether the emulated GPS port at `link` delivers a byte within `timeout_s`: the player is
+/// playing events, not just set up.
+bool gps_sends(const std::filesystem::path& link, double timeout_s) {
+  const int fd = ::open(link.c_str(), O_RDONLY | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) return false;
+  pollfd p{fd, POLLIN, 0};
+  const bool got = ::poll(&p, 1, static_cast<int>(timeout_s * 1000)) == 1 && (p.revents & POLLIN) != 0;
+  ::close(fd);
+  return got;
+}
+
 TEST(SimDevicesRun, EndsAtTheScenarioEndAndRemovesTheSymlink) {
   const Scenario sc = short_scenario(2.0);
   TempDir dir;
@@ -67,9 +92,10 @@ TEST(SimDevicesRun, SigtermStopsPromptlyAndCleansUp) {
   o.on_ready = [&](const DeviceSet&) { ready = true; };
   int rc = -1;
   std::thread t([&] { rc = run_devices(sc, 1, o, std::stop_token{}); });
-  while (!ready) std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  EXPECT_TRUE(wait_until([&] { return ready.load(); }, 10.0)) << "devices not up after 10 s";
   EXPECT_TRUE(std::filesystem::is_symlink(dir / "gps"));
+  // SIGTERM while events play (the first NMEA bytes arrive 0.1 s lead after start).
+  EXPECT_TRUE(gps_sends(dir / "gps", 10.0)) << "no NMEA byte within 10 s";
   const auto t_kill = std::chrono::steady_clock::now();
   ::kill(::getpid(), SIGTERM);  // run_devices has its handler installed while it runs
   t.join();
@@ -87,7 +113,7 @@ TEST(SimDevicesRun, StopRequestStopsAndAPortInUseFailsAtStartUp) {
   std::stop_source stop;
   int rc = -1;
   std::thread t([&] { rc = run_devices(sc, 1, o, stop.get_token()); });
-  while (port == 0) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  EXPECT_TRUE(wait_until([&] { return port.load() != 0; }, 10.0)) << "devices not up after 10 s";
   {
     // A second instance on the same Modbus port cannot start: exit code 1, nothing left behind.
     TempDir dir2;
