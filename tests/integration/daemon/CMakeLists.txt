@@ -15,5 +15,21 @@ if(TARGET trolley::simdevices)
     TIMEOUT 120 LABELS integration)
   if(TARGET test_daemon_sim)
     add_dependencies(test_daemon_sim trolleyd)
+    # sandbox_exec: trolleyd under the unit's sandbox settings (DaemonSandbox.*, which skip
+    # without it). Needs libseccomp (Debian libseccomp-dev, tools/install-deps.sh).
+    pkg_check_modules(SECCOMP IMPORTED_TARGET libseccomp)
+    if(SECCOMP_FOUND)
+      add_executable(sandbox_exec sandbox_exec.cpp)
+      target_link_libraries(sandbox_exec PRIVATE PkgConfig::SECCOMP)
+      trolley_warnings(sandbox_exec)
+      add_dependencies(test_daemon_sim sandbox_exec)
+    else()
+      message(WARNING "libseccomp not found: the DaemonSandbox tests will skip")
+    endif()
   endif()
 endif()
+
+# The unit's exposure (systemd-analyze security), on the unit as it is installed.
+add_test(NAME systemd.unit_exposure
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_unit_exposure.sh ${PROJECT_BINARY_DIR}/systemd/trolleyd.service)
+set_tests_properties(systemd.unit_exposure PROPERTIES SKIP_RETURN_CODE 77 LABELS integration TIMEOUT 60)

@@ -14,6 +14,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -64,12 +65,20 @@ struct SpawnOptions {
   rlim_t fsize_limit = RLIM_INFINITY;   ///< RLIMIT_FSIZE (disk-full test)
   bool drop_rt_caps = false;            ///< drop CAP_SYS_NICE/CAP_IPC_LOCK, RLIMIT_MEMLOCK/RTPRIO = 0
   std::vector<std::pair<std::string, std::string>> env;  ///< extra environment (NOTIFY_SOCKET ...)
+  /// Runs trolleyd through this command line (argv prefix), e.g. sandbox_exec --unit ... --.
+  std::vector<std::string> wrapper;
 };
 
 class Daemon {
  public:
   Daemon(const fs::path& config, const fs::path& socket, const fs::path& log_file, SpawnOptions opt = {})
       : socket_(socket), log_(log_file) {
+    // The wrapper's argv is built before fork(): the child of a threaded test only execs.
+    std::vector<std::string> args = opt.wrapper;
+    if (!args.empty()) args.insert(args.end(), {trolleyd_bin().string(), "--config", config.string()});
+    std::vector<char*> wrapped;
+    for (auto& a : args) wrapped.push_back(a.data());
+    if (!wrapped.empty()) wrapped.push_back(nullptr);
     pid_ = ::fork();
     if (pid_ == 0) {
       const int fd = ::open(log_file.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
@@ -87,6 +96,10 @@ class Daemon {
         ::prctl(PR_CAPBSET_DROP, CAP_IPC_LOCK, 0, 0, 0);
       }
       for (const auto& [k, v] : opt.env) ::setenv(k.c_str(), v.c_str(), 1);
+      if (!wrapped.empty()) {
+        ::execv(wrapped[0], wrapped.data());
+        ::_exit(127);
+      }
       ::execl(trolleyd_bin().c_str(), "trolleyd", "--config", config.c_str(), static_cast<char*>(nullptr));
       ::_exit(127);
     }
@@ -148,6 +161,16 @@ class Daemon {
   bool exited_ = false;
   int status_ = 0;
 };
+
+/// Polls `pred` every 50 ms until it holds or `timeout_s` passed; returns whether it held.
+inline bool wait_for(const std::function<bool()>& pred, double timeout_s) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (std::chrono::steady_clock::now() < end) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return pred();
+}
 
 /// Runs a command line, returns {exit code, stdout}.
 inline std::pair<int, std::string> run_cmd(const std::string& cmd) {

@@ -52,15 +52,6 @@ std::string read_line(int fd) {
   return s + "<EOF>";
 }
 
-bool wait_for(const std::function<bool()>& pred, double timeout_s) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-  while (std::chrono::steady_clock::now() < end) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  return pred();
-}
-
 }  // namespace
 
 TEST(DaemonProcess, ControlProtocolAbuseChangesNothing) {
@@ -414,7 +405,8 @@ TEST(DaemonProcess, CheckConfigReportsFileLineKey) {
 TEST(DaemonSystemd, UnitVerifiesAndHasTheRequiredSettings) {
   const std::string unit = read_text("systemd/trolleyd.service");
   for (const char* key : {"Type=notify", "WatchdogSec=", "Restart=on-failure", "User=trolley", "SupplementaryGroups=dialout",
-                          "AmbientCapabilities=CAP_SYS_NICE CAP_IPC_LOCK", "LimitMEMLOCK=infinity", "LimitRTPRIO=",
+                          "CapabilityBoundingSet=\n", "LimitMEMLOCK=infinity", "LimitRTPRIO=99",
+                          "SystemCallFilter=@system-service", "SystemCallArchitectures=native", "IPAddressDeny=any",
                           "StateDirectory=trolleyd", "RuntimeDirectory=trolleyd", "ProtectSystem=strict", "ProtectHome=yes",
                           "PrivateTmp=yes", "DevicePolicy=closed", "DeviceAllow=char-ttyUSB", "DeviceAllow=char-pps",
                           "DeviceAllow=char-gpiochip"}) {
@@ -446,7 +438,8 @@ TEST(DaemonSystemd, InstallRulesPutEverythingInPlace) {
     ASSERT_EQ(rc, 0) << out;
   }
   for (const char* f : {"bin/trolleyd", "bin/trolleyctl", "lib/systemd/system/trolleyd.service", "lib/sysusers.d/trolley.conf",
-                        "lib/tmpfiles.d/trolley.conf", "share/trolley/config/trolleyd.example.toml",
+                        "lib/tmpfiles.d/trolley.conf", "lib/systemd/system/trolleyd.service.d/instrument-network.conf",
+                        "share/trolley/config/trolleyd.example.toml",
                         "share/trolley/config/sim.toml", "etc/trolley/trolleyd.toml"}) {
     EXPECT_TRUE(fs::exists(t.path / f)) << f;
   }

@@ -3,6 +3,8 @@
 // a short scenario; trolleyd runs as its own process with a configuration pointing at them. A
 // second generator with the same scenario, seed and host origin is the truth: its bytes and its
 // host clock model (gps_of_host) are what the run is compared with.
+#include <algorithm>
+#include <map>
 #include <thread>
 
 #include "daq/core/system.hpp"
@@ -34,7 +36,9 @@ struct SimRun {
   json status_at_end;
   simd::PlayStats play_stats;
 
-  bool setup(const std::string& scenario_file, std::string& error) {
+  /// Opens the devices and starts trolleyd (with `spawn`: e.g. through sandbox_exec) on them;
+  /// `mlockall` goes to its [daemon] section.
+  bool setup(const std::string& scenario_file, std::string& error, SpawnOptions spawn = {}, bool mlockall = false) {
     auto sc = trolley::sim::load_scenario(scenario_file, error);
     if (!sc) return false;
     scenario = *sc;
@@ -53,7 +57,8 @@ struct SimRun {
     data = dir.path / "runs";
     const std::string port = std::to_string(devices->modbus_port());
     const fs::path cfg = dir.path / "trolleyd.toml";
-    write_text(cfg, "[daemon]\nmlockall = false\nsimulated = true\nstatus_interval_s = 0.5\n"
+    write_text(cfg, std::string("[daemon]\nmlockall = ") + (mlockall ? "true" : "false") +
+                    "\nsimulated = true\nstatus_interval_s = 0.5\n"
                     "[control]\nsocket = \"" + sock.string() + "\"\n"
                     "[logging]\ndata_dir = \"" + data.string() + "\"\nmin_free_disk_mib = 1\n"
                     "[timing]\npps = \"socket\"\npps_path = \"" + o.pps_socket + "\"\n"
@@ -63,7 +68,7 @@ struct SimRun {
                     "\nrate_hz = " + std::to_string(kAdcRateHz) + "\nrt_priority = 50\n"
                     "[[sensor]]\nname = \"odo\"\nkind = \"odometer-modbus\"\nhost = \"127.0.0.1\"\nport = " + port +
                     "\nrate_hz = " + std::to_string(kOdoRateHz) + "\nrt_priority = 50\n");
-    daemon = std::make_unique<Daemon>(cfg, sock, dir.path / "trolleyd.log");
+    daemon = std::make_unique<Daemon>(cfg, sock, dir.path / "trolleyd.log", std::move(spawn));
     if (!daemon->wait_ready()) {
       error = "trolleyd did not come up:\n" + daemon->log();
       return false;
@@ -78,8 +83,13 @@ struct SimRun {
     auto source = simd::make_simulation_source(scenario, kSeed, origin);
     std::jthread player([&](std::stop_token st) { play_stats = simd::play(*source, *devices, st); });
     player.join();
-    std::this_thread::sleep_for(std::chrono::milliseconds(700));  // last records through the rings
-    status_at_end = daemon->ctl({{"cmd", "status"}});
+    // The last records into the rings: the daemon has read every GPS byte the pty holds and
+    // logged every PPS edge the player delivered (its pulse count rises after the push).
+    EXPECT_TRUE(wait_for([&] {
+      status_at_end = daemon->ctl({{"cmd", "status"}});
+      return devices->gps_unread_bytes() == 0 && status_at_end["clock"]["pulses"] == play_stats.pps_sent;
+    }, 10)) << "GPS bytes unread: " << devices->gps_unread_bytes() << ", PPS edges sent " << play_stats.pps_sent
+            << ", logged " << status_at_end["clock"]["pulses"];
     json stop = daemon->ctl({{"cmd", "stop"}});
     EXPECT_EQ(stop["ok"], true) << stop.dump();
     EXPECT_EQ(stop["lost_records"], 0);
@@ -250,4 +260,150 @@ TEST(DaemonSim, DeviceFaultsAreCountedReportedAndRecoveredFrom) {
   EXPECT_GT(r.sensor_status("odo")["errors"].get<uint64_t>(), 0u) << r.sensor_status("odo").dump();
   EXPECT_EQ(r.daemon->ctl({{"cmd", "ping"}})["ok"], true);
   (void)gps_down;
+}
+
+// ---- trolleyd inside the shipped unit's sandbox ------------------------------------------------
+// sandbox_exec reads systemd/trolleyd.service itself and applies what a process can (system-call
+// filter, address families, W^X, namespaces, capability bounding set, rlimits, read-only system
+// with only the test's directory writable, /proc subset); it says on stderr (the daemon's log)
+// what it applied and what needs systemd. The machine here has no running systemd.
+
+namespace {
+
+const fs::path kUnit = "systemd/trolleyd.service";
+
+fs::path sandbox_exec() { return build_dir() / "tests/integration/daemon/sandbox_exec"; }
+
+/// Why the sandbox cannot be used here ("" when it can).
+std::string sandbox_unavailable() {
+  if (!fs::exists(sandbox_exec())) return "sandbox_exec not built (libseccomp-dev missing when configured)";
+  if (run_cmd("command -v systemd-analyze >/dev/null 2>&1").first != 0)
+    return "systemd-analyze missing: it defines the system-call groups of SystemCallFilter=";
+  return {};
+}
+
+/// The spawn options that run trolleyd through sandbox_exec with `rw` writable.
+SpawnOptions sandboxed(const fs::path& rw) {
+  SpawnOptions so;
+  so.wrapper = {sandbox_exec().string(), "--unit", kUnit.string(), "--rw", rw.string(), "--"};
+#if defined(__SANITIZE_ADDRESS__)
+  // LeakSanitizer's exit check needs ptrace, which the unit's filter (no @debug) denies.
+  so.env.emplace_back("ASAN_OPTIONS", "detect_leaks=0:abort_on_error=1");
+#endif
+  return so;
+}
+
+/// A standstill of `seconds`: GPS, PPS, ADC and odometer all deliver, and the run is short.
+void standstill(trolley::sim::Scenario& sc, double seconds) {
+  sc.motion.segments.clear();
+  trolley::sim::MotionSegment s;
+  s.kind = trolley::sim::MotionSegment::Stop;
+  s.duration_s = seconds;
+  sc.motion.segments.push_back(s);
+}
+
+}  // namespace
+
+TEST(DaemonSandbox, TheUnitsFilterIsInForce) {
+  if (const auto why = sandbox_unavailable(); !why.empty()) GTEST_SKIP() << why;
+  TempDir t;
+  // What the unit forbids fails inside, and a control shows it works outside: a netlink socket
+  // (RestrictAddressFamilies), chroot (@privileged), a write outside the writable paths
+  // (ProtectSystem=strict), a writable+executable mapping (MemoryDenyWriteExecute).
+  const std::string probe =
+      "/usr/bin/python3 -c \"import socket, ctypes, os\n"
+      "def t(f):\n"
+      "  try: f(); return 'ok'\n"
+      "  except OSError as e: return os.strerror(e.errno)\n"
+      "libc = ctypes.CDLL(None, use_errno=True); libc.mmap.restype = ctypes.c_void_p\n"
+      "print('netlink', t(lambda: socket.socket(socket.AF_NETLINK, socket.SOCK_RAW, 0)))\n"
+      "print('inet', t(lambda: socket.socket(socket.AF_INET, socket.SOCK_STREAM)))\n"
+      "print('chroot', t(lambda: os.chroot('/')))\n"
+      "print('write', t(lambda: open('" + (t.path / "w").string() + "', 'w')))\n"
+      "m = libc.mmap(None, 4096, 7, 0x22, -1, 0)\n"
+      "print('wx', 'ok' if m not in (None, 2**64 - 1) else os.strerror(ctypes.get_errno()))\n"
+      "print(open('/proc/self/status').read())\"";
+  const auto [orc, outside] = run_cmd(probe + " 2>&1");
+  ASSERT_EQ(orc, 0) << outside;
+  const std::string cmd = sandbox_exec().string() + " --unit " + kUnit.string() + " -- " + probe;
+  const auto [rc, inside] = run_cmd(cmd + " 2>&1");
+  ASSERT_EQ(rc, 0) << inside;
+  EXPECT_NE(inside.find("netlink Address family not supported by protocol"), std::string::npos) << inside;
+  EXPECT_NE(outside.find("netlink ok"), std::string::npos) << outside;
+  EXPECT_NE(inside.find("inet ok"), std::string::npos) << inside;
+  EXPECT_NE(inside.find("wx Operation not permitted"), std::string::npos) << inside;
+  EXPECT_NE(outside.find("wx ok"), std::string::npos) << outside;
+  EXPECT_NE(inside.find("NoNewPrivs:\t1"), std::string::npos) << inside;
+  EXPECT_NE(inside.find("Seccomp:\t2"), std::string::npos) << inside;
+  if (inside.find("sandbox: applied CapabilityBoundingSet=") != std::string::npos) {  // needs CAP_SETPCAP
+    EXPECT_NE(inside.find("CapBnd:\t0000000000000000"), std::string::npos) << "CapabilityBoundingSet= is empty\n" << inside;
+  }
+  if (geteuid() == 0) {  // only root may chroot or write anywhere outside
+    EXPECT_NE(outside.find("chroot ok"), std::string::npos) << outside;
+    EXPECT_NE(inside.find("chroot Operation not permitted"), std::string::npos) << inside;
+  }
+  if (inside.find("sandbox: applied ProtectSystem=strict") != std::string::npos) {
+    EXPECT_NE(inside.find("write Read-only file system"), std::string::npos) << inside;
+    EXPECT_NE(outside.find("write ok"), std::string::npos) << outside;
+  }
+}
+
+TEST(DaemonSandbox, RecordsTheSimulatedTrolleyInsideTheUnitsSandbox) {
+  if (const auto why = sandbox_unavailable(); !why.empty()) GTEST_SKIP() << why;
+  SimRun r;
+  std::string error;
+  ASSERT_TRUE(r.setup("tests/integration/daemon/e2e-short.toml", error, sandboxed(r.dir.path), true)) << error;
+  standstill(r.scenario, 6.0);
+  const fs::path run = r.record("sandboxed");
+  r.daemon->signal(SIGTERM);
+  const int st = r.daemon->wait_exit();
+  const std::string log = r.daemon->log();
+  EXPECT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0) << "trolleyd exit status " << st << "\n" << log;
+  EXPECT_NE(log.find("sandbox: applied SystemCallFilter="), std::string::npos) << log;
+  EXPECT_NE(log.find("sandbox: applied RestrictAddressFamilies="), std::string::npos) << log;
+
+  RunContent c = read_run(run);
+  ASSERT_TRUE(c.manifest_ok);
+  ASSERT_TRUE(c.stats.clean());
+  EXPECT_EQ(c.by_type[RecordType::Gap], 0u);
+  const uint16_t gps = source_of(c, "gps0"), adc = source_of(c, "adc"), odo = source_of(c, "odo"),
+                 pps = source_of(c, "pps");
+  std::map<std::pair<uint16_t, RecordType>, uint64_t> n;
+  for (const auto& h : c.headers) ++n[{h.source, h.type}];
+  // Every device delivered through the sandbox: NMEA bytes and fixes over the pty, ADC and
+  // odometer over Modbus TCP to 127.0.0.1, every PPS edge over the Unix socket.
+  EXPECT_GT((n[{gps, RecordType::RawBytes}]), 0u);
+  EXPECT_GT((n[{gps, RecordType::GpsFix}]), 0u);
+  const auto& rec = c.manifest.extras["recording"];
+  const double dur = static_cast<double>(rec["detached_host_ns"].get<int64_t>() - rec["attached_host_ns"].get<int64_t>()) * 1e-9;
+  // Rate x duration within 0.5 % (+1 for the phase of start and stop), as in the run above.
+  EXPECT_NEAR(static_cast<double>(n[{adc, RecordType::AdcFrame}]), kAdcRateHz * dur, 0.005 * kAdcRateHz * dur + 1);
+  EXPECT_NEAR(static_cast<double>(n[{odo, RecordType::OdometerSample}]), kOdoRateHz * dur, 0.005 * kOdoRateHz * dur + 1);
+  EXPECT_EQ((n[{pps, RecordType::PpsEvent}]), r.play_stats.pps_sent);
+  for (const char* s : {"gps0", "adc", "odo"}) EXPECT_EQ(r.sensor_status(s)["errors"], 0) << s << ": " << r.sensor_status(s).dump();
+}
+
+TEST(DaemonSandbox, SchedFifoAndMlockallWithinTheUnitsLimits) {
+  if (const auto why = sandbox_unavailable(); !why.empty()) GTEST_SKIP() << why;
+  // The unit grants no capability: SCHED_FIFO and mlockall come from LimitRTPRIO= and
+  // LimitMEMLOCK=. Raising a hard limit needs CAP_SYS_RESOURCE, which systemd has; a test
+  // process may not.
+  const auto [rc, out] = run_cmd(sandbox_exec().string() + " --unit " + kUnit.string() + " -- /bin/true 2>&1");
+  ASSERT_EQ(rc, 0) << out;
+  if (out.find("not applied LimitRTPRIO") != std::string::npos || out.find("not applied LimitMEMLOCK") != std::string::npos)
+    GTEST_SKIP() << "this machine does not let a process raise RLIMIT_RTPRIO/RLIMIT_MEMLOCK (needs CAP_SYS_RESOURCE):\n" << out;
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "AddressSanitizer makes mlockall() a no-op";
+#endif
+  SimRun r;
+  std::string error;
+  ASSERT_TRUE(r.setup("tests/integration/daemon/e2e-short.toml", error, sandboxed(r.dir.path), true)) << error;
+  json st;
+  // Each sensor thread reports its SCHED_FIFO 50 result when it has started, i.e. is connected.
+  EXPECT_TRUE(wait_for([&] {
+    st = r.daemon->ctl({{"cmd", "status"}});
+    return std::all_of(st["sensors"].begin(), st["sensors"].end(), [](const json& s) { return s["state"] == "connected"; });
+  }, 10)) << st.dump(1);
+  EXPECT_TRUE(st["warnings"].empty()) << "SCHED_FIFO or mlockall refused inside the unit's limits: " << st["warnings"].dump();
+  for (const auto& s : st["sensors"]) EXPECT_FALSE(s.contains("rt_warning")) << s.dump();
 }

@@ -218,6 +218,8 @@ uint16_t DeviceSet::odometer_port() const {
 }
 std::string DeviceSet::gps_slave_path() const { return gps_ ? gps_->slave_path() : std::string(); }
 
+size_t DeviceSet::gps_unread_bytes() const { return gps_ ? gps_->unread_bytes() : 0; }
+
 HostTime DeviceSet::next_serial_due() const { return gps_ ? gps_->next_due() : kNever; }
 
 void DeviceSet::service_serial(HostTime now) {

@@ -120,6 +120,8 @@ class DeviceSet {
   uint16_t odometer_port() const;
   /// The pty slave currently behind the GPS symlink ("" while it has disappeared).
   std::string gps_slave_path() const;
+  /// Bytes sent on the GPS port that its reader has not taken yet (PtyPort::unread_bytes()).
+  size_t gps_unread_bytes() const;
   /// One line per device: endpoints and counters.
   std::string describe() const;
   std::string summary() const;

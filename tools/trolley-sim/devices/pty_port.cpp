@@ -263,4 +263,10 @@ void PtyPort::service(HostTime now) {
   }
 }
 
+size_t PtyPort::unread_bytes() const {
+  int queued = 0;
+  if (slave_ < 0 || ::ioctl(slave_, FIONREAD, &queued) != 0) return 0;
+  return static_cast<size_t>(std::max(queued, 0));
+}
+
 }  // namespace trolley::sim::devices

@@ -79,6 +79,9 @@ class PtyPort {
   const Stats& stats() const { return stats_; }
   /// Line time of one character, 10 bits at the baud rate.
   Duration char_time() const { return char_time_; }
+  /// Bytes handed to the pty that no reader has taken yet (FIONREAD on the slave; 0 while
+  /// absent). 0 after the last message means a reader has read() everything sent.
+  size_t unread_bytes() const;
 
  private:
   struct Message {
