@@ -1,4 +1,4 @@
-# trolley — kinematic track surveying. See README.md and ../shared/design/ARCHITECTURE.md.
+# trolley — kinematic track surveying. See README.md and docs/architecture.md.
 cmake_minimum_required(VERSION 3.25)
 project(trolley VERSION 0.1.0 LANGUAGES C CXX)
 
@@ -85,7 +85,7 @@ if(TROLLEY_BUILD_TESTS)
 endif()
 
 # trolley_test(<name> SOURCES ... [DEPS ...]): a GoogleTest binary registered with CTest. Tests run
-# with the repository root as working directory, so ../shared/... resolves as documented.
+# with the repository root as working directory: fixtures are opened as tests/data/<...>.
 function(trolley_test name)
   if(NOT TROLLEY_BUILD_TESTS)
     return()
