@@ -308,8 +308,8 @@ TEST(DaemonSandbox, TheUnitsFilterIsInForce) {
   if (const auto why = sandbox_unavailable(); !why.empty()) GTEST_SKIP() << why;
   TempDir t;
   // What the unit forbids fails inside, and a control shows it works outside: a netlink socket
-  // (RestrictAddressFamilies), chroot (@privileged), a write outside the writable paths
-  // (ProtectSystem=strict), a writable+executable mapping (MemoryDenyWriteExecute).
+  // (RestrictAddressFamilies), chroot (@privileged), setpriority (@resources), a write outside the
+  // writable paths (ProtectSystem=strict), a writable+executable mapping (MemoryDenyWriteExecute).
   const std::string probe =
       "/usr/bin/python3 -c \"import socket, ctypes, os\n"
       "def t(f):\n"
@@ -322,6 +322,11 @@ TEST(DaemonSandbox, TheUnitsFilterIsInForce) {
       "print('write', t(lambda: open('" + (t.path / "w").string() + "', 'w')))\n"
       "m = libc.mmap(None, 4096, 7, 0x22, -1, 0)\n"
       "print('wx', 'ok' if m not in (None, 2**64 - 1) else os.strerror(ctypes.get_errno()))\n"
+      "print('sched', t(lambda: os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))))\n"
+      "print('affinity', t(lambda: os.sched_setaffinity(0, os.sched_getaffinity(0))))\n"
+      "page = ctypes.create_string_buffer(4096)\n"
+      "print('mlock', 'ok' if libc.mlock(page, 4096) == 0 else os.strerror(ctypes.get_errno()))\n"
+      "print('nice', t(lambda: os.setpriority(os.PRIO_PROCESS, 0, 1)))\n"
       "print(open('/proc/self/status').read())\"";
   const auto [orc, outside] = run_cmd(probe + " 2>&1");
   ASSERT_EQ(orc, 0) << outside;
@@ -333,6 +338,13 @@ TEST(DaemonSandbox, TheUnitsFilterIsInForce) {
   EXPECT_NE(inside.find("inet ok"), std::string::npos) << inside;
   EXPECT_NE(inside.find("wx Operation not permitted"), std::string::npos) << inside;
   EXPECT_NE(outside.find("wx ok"), std::string::npos) << outside;
+  // The calls of @resources the daemon needs pass (SCHED_FIFO, pinning; mlock is @memlock), the
+  // rest of @resources does not: setpriority() to nice 1 needs no privilege outside.
+  EXPECT_NE(inside.find("sched ok"), std::string::npos) << inside;
+  EXPECT_NE(inside.find("affinity ok"), std::string::npos) << inside;
+  EXPECT_NE(inside.find("mlock ok"), std::string::npos) << inside;
+  EXPECT_NE(inside.find("nice Operation not permitted"), std::string::npos) << inside;
+  EXPECT_NE(outside.find("nice ok"), std::string::npos) << outside;
   EXPECT_NE(inside.find("NoNewPrivs:\t1"), std::string::npos) << inside;
   EXPECT_NE(inside.find("Seccomp:\t2"), std::string::npos) << inside;
   if (inside.find("sandbox: applied CapabilityBoundingSet=") != std::string::npos) {  // needs CAP_SETPCAP
