@@ -1,2 +1,2 @@
 # trolley::calibration — parse and write calibration.toml (config/calibration.example.toml).
-trolley_library(calibration SOURCES calibration.cpp schema.cpp DEPS PkgConfig::TOMLPP)
+trolley_library(calibration SOURCES calibration.cpp schema.cpp DEPS PkgConfig::TOMLPP trolley::numeric)

@@ -1,5 +1,6 @@
 #include "processing/calibration/calibration.hpp"
 #include "processing/calibration/schema.hpp"
+#include "processing/numeric/numeric.hpp"
 
 #include <cmath>
 #include <fstream>
@@ -9,7 +10,7 @@
 namespace trolley::calibration {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using numeric::kPi;
 
 using namespace toml_schema;
 

@@ -355,4 +355,27 @@ Eigen::VectorXd sync_local_poly(const Eigen::VectorXd& t_samples, const Eigen::V
   return z;
 }
 
+Eigen::VectorXd local_poly_filter_strided(const Eigen::VectorXd& u, const Eigen::VectorXd& x, double half_window,
+                                          int order, Derivative d, Eigen::Index stride) {
+  using Eigen::VectorXd;
+  const Eigen::Index n = std::min(u.size(), x.size());
+  if (stride <= 1 || n < 2 * stride) return local_poly_filter(u.head(n), x.head(n), half_window, order, d);
+  const Eigen::Index m = (n - 1) / stride + 1;
+  VectorXd us(m), xs(m);
+  for (Eigen::Index j = 0; j < m; ++j) us[j] = u[j * stride], xs[j] = x[j * stride];
+  const VectorXd ys = local_poly_filter(us, xs, half_window, order, d);
+  VectorXd y(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Eigen::Index j = std::min(i / stride, m - 1);
+    const Eigen::Index a = j * stride;
+    if (a == i || j + 1 >= m) {
+      y[i] = a == i ? ys[j] : ys[m - 1];
+      continue;
+    }
+    const double w = static_cast<double>(i - a) / static_cast<double>(stride);
+    y[i] = ys[j] + w * (ys[j + 1] - ys[j]);
+  }
+  return y;
+}
+
 }  // namespace trolley::filters

@@ -94,6 +94,14 @@ struct PolyFirSpec {
                                                 double half_window, int order, Derivative derivative,
                                                 std::span<const uint8_t> valid = {});
 
+/// local_poly_filter on every stride-th sample, linearly interpolated (by index) to all samples;
+/// the plain filter when stride <= 1 or there are fewer than 2 stride samples. For windows of
+/// many metres over 50 Hz samples the full filter costs O(n * window) per call (hours of a long
+/// run); a stride of 0.2 s keeps > 100 samples in a 20 m window.
+[[nodiscard]] Eigen::VectorXd local_poly_filter_strided(const Eigen::VectorXd& u, const Eigen::VectorXd& x,
+                                                        double half_window, int order, Derivative derivative,
+                                                        Eigen::Index stride);
+
 /// Seconds from t0 to each t (exact integer ns difference, then converted): abscissae for the
 /// functions above.
 [[nodiscard]] Eigen::VectorXd seconds_since(std::span<const GpsTime> t, GpsTime t0);

@@ -10,11 +10,12 @@
 #include "processing/models/inclinometer.hpp"
 #include "processing/models/odometer.hpp"
 #include "processing/models/reduction.hpp"
+#include "processing/numeric/numeric.hpp"
 
 namespace trolley::models {
 namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kPi = 3.14159265358979323846;
+using numeric::kPi;
 }  // namespace
 
 // ---- inclinometer ----------------------------------------------------------------------------

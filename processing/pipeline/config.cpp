@@ -22,6 +22,9 @@ ConfigResult parse_config(std::string_view text, std::string_view source_name) {
   r.key("sync.max_gap_s", number(c.sync_max_gap_s, 0.001, 60.0));
   r.key("passes.clip_m", number(c.clip_m, 0.0, 100.0));
   r.key("passes.min_pass_m", number(c.passes.min_pass_m, 0.01, 1000.0));
+  r.key("passes.standstill_tolerance_m", number(c.standstill_tolerance_m, 0.0, 10.0));
+  r.key("passes.standstill_kept_s", number(c.standstill_kept_s, 0.0, 600.0));
+  r.key("passes.min_adc_samples", integer(c.min_pass_adc_samples, 1, 100000));
   r.key("models.correct_centripetal", boolean(c.correct_centripetal));
   r.key("models.correct_translatory", boolean(c.correct_translatory));
   r.key("models.curvature_half_window_m", number(c.curvature_half_window_m, 0.0, 1000.0));
@@ -29,10 +32,14 @@ ConfigResult parse_config(std::string_view text, std::string_view source_name) {
   r.key("models.odometer_curvature_bias_window_m", number(c.odometer_curvature_bias_window_m, 1.0, 10000.0));
   r.key("models.odometer_curvature_observation", boolean(c.odometer_curvature_observation));
   r.key("models.odometer_curvature_spacing_m", number(c.odometer_curvature_spacing_m, 0.0, 1000.0));
+  r.key("models.odometer_curvature_slope_half_window_m", number(c.odometer_curvature_slope_half_window_m, 0.01, 100.0));
+  r.key("models.odometer_curvature_slip_per_m", number(c.odometer_curvature_slip_per_m, 1e-6, 1.0));
+  r.key("models.curvature_stride_s", number(c.curvature_stride_s, 0.0, 10.0));
   std::string rail = "left";
   r.key("products.reference_rail", choice(rail, {"left", "right"}));
   r.key("products.resample_step_m", number(c.resample_step_m, 0.01, 100.0));
   r.key("products.twist_base_m", number(c.twist_base_m, 0.1, 100.0));
+  r.key("products.bridged_gap_s", number(c.bridged_gap_s, 0.01, 3600.0));
   auto& w = c.gps_weights;
   r.key("gps.fixed_horizontal_m", number(w.fixed_horizontal_m, 1e-4, 1e3));
   r.key("gps.fixed_vertical_m", number(w.fixed_vertical_m, 1e-4, 1e3));
@@ -50,6 +57,7 @@ ConfigResult parse_config(std::string_view text, std::string_view source_name) {
   r.key("gps.wrong_fix_chi2", number(c.wrong_fix.chi2_threshold, 1.0, 1e6));
   r.key("gps.wrong_fix_deweight", number(c.wrong_fix_deweight, 1.0, 1000.0));
   r.key("gps.wrong_fix_rounds", integer(c.wrong_fix_rounds, 1, 10));
+  r.key("gps.azimuth_half_window_s", number(c.gps_azimuth_half_window_s, 0.1, 600.0));
   std::string kind;
   auto& p = c.projection;
   r.key("gps.projection.kind", choice(kind, {"transverse-mercator", "utm", "local"}));

@@ -39,9 +39,14 @@ struct ProcessingConfig {
   double sync_max_gap_s = 1.0;             ///< [sync] epochs farther from a sample get no value
   double clip_m = 0.5;                     ///< [passes] border clipping (5.3.2)
   models::PassParams passes;               ///< [passes] min_pass_m
+  /// [passes] standstill_tolerance_m: path within this of a pass's start (end) value counts as
+  /// standing still before (after) the pass; the filter keeps standstill_kept_s of it on each side.
+  double standstill_tolerance_m = 0.02;
+  double standstill_kept_s = 1.0;          ///< [passes] standstill_kept_s
+  int min_pass_adc_samples = 20;           ///< [passes] min_adc_samples: a pass with fewer ADC samples is skipped
   bool correct_centripetal = true;         ///< [models] remove v^2 kappa / g from the cant reading
   /// [models] curvature_half_window_m: the smoothed curvature used for the centripetal term is a
-  /// local quadratic over +-this chainage (0 = epoch by epoch); see process.cpp.
+  /// local quadratic over +-this chainage (0 = epoch by epoch); see stages/solve.cpp.
   double curvature_half_window_m = 20.0;
   /// [models] odometer_curvature: the centripetal term's curvature from the two odometer wheels
   /// (d(l_left - l_right)/dl / gauge), its bias from the GPS curvature (running median over
@@ -54,18 +59,32 @@ struct ProcessingConfig {
   /// (0 = every ADC epoch).
   bool odometer_curvature_observation = true;
   double odometer_curvature_spacing_m = 0.0;
+  /// [models] odometer_curvature_slope_half_window_m: the wheels' curvature is the slope of
+  /// l_left - l_right over the path by a local line over +-this (the counts' 0.05 mm resolution
+  /// gives < 2e-5 /m at 2 m).
+  double odometer_curvature_slope_half_window_m = 2.0;
+  /// [models] odometer_curvature_slip_per_m: wheels' and GPS curvature farther apart than this
+  /// are a slip; there the wheels are not observed (0.1 m slip on one wheel makes 0.03 /m over
+  /// the 2 m slope window).
+  double odometer_curvature_slip_per_m = 2e-3;
+  /// [models] curvature_stride_s: the long curvature windows are fitted on every sample this far
+  /// apart and interpolated between (0.2 s keeps > 100 samples in a 20 m window).
+  double curvature_stride_s = 0.2;
   bool correct_translatory = true;         ///< [models] (4.31) on the gradient
   models::ReferenceRail reference_rail = models::ReferenceRail::Left;  ///< [products]
   models::GpsWeighting gps_weights;        ///< [gps] Table 6-2
   bool use_pjk_grid = false;               ///< [gps] take PTNL,PJK grid coordinates as received
   estimation::WrongFixParams wrong_fix;    ///< [gps] wrong_fix_*: wrong RTK fixes from smoothed residuals
-  /// [gps] wrong_fix_deweight: sigma factor of the fixes in the detection smoothing (see process.cpp)
+  /// [gps] wrong_fix_deweight: sigma factor of the fixes in the detection smoothing (see stages/solve.cpp)
   double wrong_fix_deweight = 3.0;
   /// [gps] wrong_fix_rounds: detection smoothings, each without the previous one's suspects
   /// (stops early when they no longer change). The step test finds a stretch's ends in the
   /// first round: a second changed nothing on short-gps and fwd-bwd-gps (seeds 1-8) nor on
   /// long-gps, and costs one smoothing (1.9 s of long-gps's 11.5 s).
   int wrong_fix_rounds = 1;
+  /// [gps] azimuth_half_window_s: the first iteration's azimuth at GPS epochs is the direction of
+  /// d(E, N)/dt by local quadratics over +-this of the fixes (5.20).
+  double gps_azimuth_half_window_s = 3.0;
   bool projection_from_run = true;         ///< [gps.projection] unset: the run manifest's projection
   models::ProjectionSpec projection;       ///< [gps.projection]
   GeoidSpec geoid;                         ///< [gps.geoid]
@@ -73,6 +92,9 @@ struct ProcessingConfig {
   int iterations = 2;                      ///< [filter] passes; >1 relinearises about the last smoothed solution
   double resample_step_m = 0.25;           ///< [products] track.csv spacing
   double twist_base_m = 3.0;               ///< [products] twist = (cant(l + b/2) - cant(l - b/2)) / b
+  /// [products] bridged_gap_s: an epoch farther than this from an accepted GPS fix is `bridged`
+  /// (two GPS intervals at 1 Hz).
+  double bridged_gap_s = 2.0;
 };
 
 struct ConfigResult {

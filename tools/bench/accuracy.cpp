@@ -28,7 +28,6 @@ using trolley::products::Table;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kEdge_m = 5.0;
 
 bool run(const std::string& cmd) {
@@ -280,7 +279,6 @@ int main(int argc, char** argv) {
     std::printf("  cant lag by regression on the truth's rate (+ = late; k = centripetal share left): raw %+.0f ms"
                 " (k %+.2f), forward %+.0f ms (k %+.2f), smoother %+.0f ms (k %+.2f)\n\n",
                 lr.first, lr.second, lf.first, lf.second, ls.first, ls.second);
-    (void)kPi;
   }
   fs::remove_all(work);
   return status;

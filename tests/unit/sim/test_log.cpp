@@ -71,7 +71,10 @@ TEST(SimLog, RunReadsBackWithDaemonLayoutAndFaults) {
   EXPECT_EQ(m.sources[kDevicePps].kind, "pps-socket");
   EXPECT_FALSE(m.interrupted);
   EXPECT_EQ(m.calibration_snapshot, calibration_toml(*sc, 1));
-  EXPECT_EQ(m.extras["projection"]["type"], "transverse_mercator");
+  // trolley-process's projection schema (docs/log-format.md), which it reads back.
+  EXPECT_EQ(m.extras["projection"]["kind"], "transverse-mercator");
+  EXPECT_FALSE(m.extras["projection"].contains("type"));
+  EXPECT_EQ(m.extras["projection"]["lon0_deg"], sc->projection.lon0_deg);
 
   std::map<uint16_t, uint64_t> next_seq;
   std::map<std::pair<uint16_t, log::RecordType>, int> count;

@@ -109,11 +109,13 @@ bool synthesize_log(const Scenario& sc, uint64_t seed, const std::filesystem::pa
   m.extras["seed"] = seed;
   m.extras["scenario"] = sc.name;
   m.extras["scenario_file"] = sc.source_path;
-  m.extras["projection"] = {{"type", "transverse_mercator"}, {"ellipsoid", "WGS84"},
+  // The projection the simulated grid coordinates are in, in trolley-process's schema
+  // (docs/log-format.md, manifest extras.projection); the ellipsoid is WGS84, its default.
+  m.extras["projection"] = {{"kind", "transverse-mercator"},
                             {"lat0_deg", sc.projection.lat0_deg}, {"lon0_deg", sc.projection.lon0_deg},
                             {"k0", sc.projection.k0}, {"false_easting_m", sc.projection.false_easting_m},
-                            {"false_northing_m", sc.projection.false_northing_m},
-                            {"geoid_separation_m", sc.gps.geoid_separation_m}};
+                            {"false_northing_m", sc.projection.false_northing_m}};
+  m.extras["geoid_separation_m"] = sc.gps.geoid_separation_m;  // the simulated N (not a projection key)
   m.extras["host_clock"] = {{"offset_s", sc.host_clock.offset_s}, {"drift_ppm", sc.host_clock.drift_ppm},
                             {"jitter_ns", sc.host_clock.jitter_ns}};
 
