@@ -1,3 +1,9 @@
-# trolley::estimation — the 13-state absolute model (5.43)-(5.78): EKF forward and backward
-# filters, two-filter smoother (5.41)-(5.42) and RTS smoother.
-trolley_library(estimation SOURCES absolute_model.cpp wrong_fix.cpp DEPS Eigen3::Eigen)
+# trolley::estimation — the absolute model (5.43)-(5.78; kStateCount = 15 states: the thesis's 13,
+# the wheel curvature bias and the odometer path): model.cpp (states, transition, Jacobian,
+# process noise, predictions), kernels.cpp (the reduced covariance's kernels), update.cpp
+# (measurement update and gating), filter_pass.cpp (forward and backward filters, two-filter
+# smoother), combination.cpp (two-filter combination (5.41)-(5.42)), initial_state.cpp; and the
+# wrong-fix detection. detail/ headers are internal (the tests' RTS reference uses them).
+trolley_library(estimation
+  SOURCES model.cpp kernels.cpp update.cpp filter_pass.cpp combination.cpp initial_state.cpp wrong_fix.cpp
+  DEPS Eigen3::Eigen trolley::numeric)

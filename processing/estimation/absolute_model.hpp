@@ -74,7 +74,7 @@
 // given values with zero variance (rows and columns of P stay zero; their sigma reads 0).
 //
 // Performance: the gauge is carried as a scalar beside a dense 14 x 14 covariance of the other
-// states (it is structurally uncoupled, see absolute_model.cpp), the fixed sparsity of Phi and
+// states (it is structurally uncoupled, see detail/kernels.hpp), the fixed sparsity of Phi and
 // Gamma is exploited, no allocation per epoch (outputs are allocated once up front). The
 // two-filter smoother does not store the backward predictions: it keeps a checkpoint of the
 // backward filter every 256 epochs and recomputes one block of predictions at a time (identical
@@ -251,10 +251,9 @@ struct AbsoluteModelParams {
   StateSigma backward_ekf_sigma = default_backward_ekf_sigma();  ///< backward start, as an EKF
 };
 
-enum class SmootherKind { TwoFilter, Rts };
-
+/// Options of forward_filter and smooth (the two-filter smoother (5.41)-(5.42); the RTS smoother
+/// it is tested against lives in tests/unit/estimation/rts_reference.hpp).
 struct SmootherOptions {
-  SmootherKind kind = SmootherKind::TwoFilter;
   /// Linearise about this trajectory (one state per epoch) instead of the running estimate.
   std::span<const StateVector> reference = {};
   /// Initial state of the forward filter (and linearisation point of the backward filter's start);
@@ -263,14 +262,14 @@ struct SmootherOptions {
   std::span<const StateVector> initial_backward = {};
   bool store_covariance = false;  ///< also keep the full smoothed covariance per epoch
   /// smooth() only: also return the forward / backward filter's estimates (SmootherResult::forward,
-  /// ::backward; 2 x 14 doubles per epoch each, 240 MB apiece for 3 h at 50 Hz). When false that
+  /// ::backward; 2 x kStateCount doubles per epoch each, 240 MB apiece for 3 h at 50 Hz). When false that
   /// member stays empty (0 columns); the smoothed estimates and all counts are the same.
   bool keep_forward = true;
   bool keep_backward = true;
   /// smooth() only: compute the smoothed sigma (SmootherResult::smoothed.sigma). When false that
   /// member stays empty (0 columns) and the two-filter combination skips W = L^-1 P_f, the
-  /// triangular solve with 13 right-hand sides that only the sigma needs, and the output's
-  /// 14 doubles per epoch; the smoothed x is the same bit for bit (it never uses W). For callers
+  /// triangular solve with kStateCount - 1 right-hand sides that only the sigma needs, and the
+  /// output's kStateCount doubles per epoch; the smoothed x is the same bit for bit (it never uses W). For callers
   /// that need only the smoothed states, e.g. the wrong-fix detection smoothings. store_covariance
   /// still computes W (the covariance is kept, only the sigma is not written).
   bool smoothed_sigma = true;
@@ -344,7 +343,7 @@ struct SmootherResult {
 [[nodiscard]] SmootherResult forward_filter(std::span<const EpochObservations> epochs, const AbsoluteModelParams& params,
                                             const SmootherOptions& options = {});
 
-/// Forward filter, backward filter and smoother. Epochs must have non-decreasing times.
+/// Forward filter, backward filter and two-filter smoother. Epochs must have non-decreasing times.
 [[nodiscard]] SmootherResult smooth(std::span<const EpochObservations> epochs, const AbsoluteModelParams& params,
                                     const SmootherOptions& options = {});
 

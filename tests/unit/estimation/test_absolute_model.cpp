@@ -1,4 +1,4 @@
-// Tests of the absolute model (13 states + wheel curvature bias) against closed forms and a synthetic track with known truth.
+// Tests of the absolute model (kStateCount states: the thesis's 13, the wheel curvature bias, the odometer path) against closed forms and a synthetic track with known truth.
 #include <gtest/gtest.h>
 
 #include <Eigen/Cholesky>
@@ -11,6 +11,7 @@
 
 #include "processing/estimation/absolute_model.hpp"
 #include "processing/estimation/wrong_fix.hpp"
+#include "tests/unit/estimation/rts_reference.hpp"
 #include "tests/unit/estimation/synthetic_track.hpp"
 
 namespace trolley::estimation {
@@ -114,10 +115,9 @@ TEST(AbsoluteModel, RtsAndTwoFilterSmootherAgreeOnLinearisedModel) {
   for (std::size_t k = 0; k < e.size(); ++k) ref[k] = first.smoothed.x.col(static_cast<Eigen::Index>(k));
   SmootherOptions two;
   two.reference = ref;
-  SmootherOptions rts = two;
-  rts.kind = SmootherKind::Rts;
+  const SmootherOptions rts = two;
   const SmootherResult a = smooth(e, p, two);
-  const SmootherResult b = smooth(e, p, rts);
+  const SmootherResult b = test::rts_smooth(e, p, rts);
   ASSERT_TRUE(a.ok && b.ok);
   double worst_x = 0, worst_s = 0;
   for (Eigen::Index k = 0; k < a.smoothed.x.cols(); ++k)
@@ -158,9 +158,7 @@ TEST(AbsoluteModel, RtsAndTwoFilterSmootherAgreeOnLinearisedModel) {
   // estimates (and Gamma, Q depend on the estimated speed), the RTS pass only at the forward one.
   // In the last seconds the backward EKF still runs on its diffuse start, so the comparison skips
   // 5 s at both ends; inside, a fraction of sigma is the bound.
-  SmootherOptions ekf_rts;
-  ekf_rts.kind = SmootherKind::Rts;
-  const SmootherResult c = smooth(e, p, ekf_rts);
+  const SmootherResult c = test::rts_smooth(e, p);
   double worst_ekf = 0;
   for (Eigen::Index k = 25; k + 25 < c.smoothed.x.cols(); ++k)
     for (int s = 0; s < kStateCount; ++s)
@@ -547,10 +545,8 @@ TEST(AbsoluteModel, HeldOdometerScaleAndGradientOffsetStayFixed) {
   p.odometer_scale = nz.odometer_scale;
   p.fix_gradient_offset = true;
   p.gradient_offset_rad = nz.gradient_offset_rad;
-  for (SmootherKind kind : {SmootherKind::TwoFilter, SmootherKind::Rts}) {
-    SmootherOptions o;
-    o.kind = kind;
-    const SmootherResult r = smooth(e, p, o);
+  for (test::SmootherKind kind : {test::SmootherKind::TwoFilter, test::SmootherKind::Rts}) {
+    const SmootherResult r = test::smooth_by(kind, e, p);
     ASSERT_TRUE(r.ok);
     for (Eigen::Index k = 0; k < r.smoothed.x.cols(); ++k) {
       ASSERT_EQ(r.smoothed.x(kOdometerScale, k), nz.odometer_scale);
@@ -975,14 +971,13 @@ TEST(AbsoluteModel, SmoothedSigmaOptionLeavesTheStatesUnchanged) {
   ASSERT_TRUE(first.ok) << first.error;
   std::vector<StateVector> ref(e.size());
   for (std::size_t k = 0; k < e.size(); ++k) ref[k] = first.smoothed.x.col(static_cast<Eigen::Index>(k));
-  for (const SmootherKind kind : {SmootherKind::TwoFilter, SmootherKind::Rts})
+  for (const test::SmootherKind kind : {test::SmootherKind::TwoFilter, test::SmootherKind::Rts})
     for (const bool with_ref : {false, true}) {
       SmootherOptions with;
-      with.kind = kind;
       if (with_ref) with.reference = ref;
       SmootherOptions without = with;
       without.smoothed_sigma = false;
-      const SmootherResult a = smooth(e, p, with), b = smooth(e, p, without);
+      const SmootherResult a = test::smooth_by(kind, e, p, with), b = test::smooth_by(kind, e, p, without);
       ASSERT_TRUE(a.ok && b.ok);
       EXPECT_EQ(a.smoothed.sigma.cols(), static_cast<Eigen::Index>(e.size()));
       EXPECT_GT(a.smoothed.sigma.minCoeff(), 0.0);
