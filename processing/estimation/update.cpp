@@ -9,6 +9,10 @@
 namespace trolley::estimation {
 namespace detail {
 
+namespace {
+
+// Internal linkage (here and below): in the position-independent library a function with external
+// linkage is not inlined (it could be interposed), and these run for every observation.
 Verdict gate(const Gating& g, GateState& gs, int group, double d2, int dof) {
   if (!std::isfinite(d2)) return Verdict::Reject;
   if (!g.enabled) return Verdict::Use;
@@ -25,8 +29,6 @@ Verdict gate(const Gating& g, GateState& gs, int group, double d2, int dof) {
 }
 
 int bit_index(uint8_t bit) { return group_index(static_cast<ObservationBits>(bit)); }  // bit > 0
-
-namespace {
 
 void count(UpdateContext& c, uint8_t bit, Verdict v, uint8_t& used, uint8_t& rejected) {
   const int i = bit_index(bit);

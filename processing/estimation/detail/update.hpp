@@ -13,8 +13,6 @@ struct GateState {
 
 enum class Verdict { Use, Reject, Force };
 
-/// The gate's verdict on an innovation of Mahalanobis distance d2 with dof degrees of freedom.
-Verdict gate(const Gating& g, GateState& gs, int group, double d2, int dof);
 
 struct UpdateContext {
   const AbsoluteModelParams* p;
