@@ -53,6 +53,13 @@ void allocate(Estimates& est, std::size_t n, bool with_sigma) {
   advise_huge_pages(est.sigma.data(), sizeof(double) * static_cast<std::size_t>(est.sigma.size()));
 }
 
+void allocate_smoother(SmootherResult& res, std::size_t n, const SmootherOptions& opt) {
+  if (opt.keep_forward) allocate(res.forward, n);
+  if (opt.keep_backward) allocate(res.backward, n);
+  allocate(res.smoothed, n, opt.smoothed_sigma);
+  if (opt.store_covariance) res.smoothed_covariance.resize(n);
+}
+
 void compute_gaps(std::span<const EpochObservations> e, SmootherResult& r) {
   const std::size_t n = e.size();
   r.position_gap_s = Eigen::VectorXd::Constant(static_cast<Eigen::Index>(n), kInf);
@@ -156,10 +163,7 @@ SmootherResult smooth(std::span<const EpochObservations> e, const AbsoluteModelP
   if (!check_epochs(e, res)) return res;
   const std::size_t n = e.size();
   const Runner R{e, p, opt, odometer_origin(e)};
-  if (opt.keep_forward) allocate(res.forward, n);
-  if (opt.keep_backward) allocate(res.backward, n);
-  allocate(res.smoothed, n, opt.smoothed_sigma);
-  if (opt.store_covariance) res.smoothed_covariance.resize(n);
+  allocate_smoother(res, n, opt);
 
   // 1. Backward filter, with a checkpoint per block.
   std::vector<BackwardCheckpoint> checkpoints;

@@ -22,6 +22,8 @@ namespace trolley::estimation::detail {
 bool check_epochs(std::span<const EpochObservations> e, SmootherResult& r);
 /// Sizes an estimate's columns for n epochs (sigma too unless with_sigma is false).
 void allocate(Estimates& est, std::size_t n, bool with_sigma = true);
+/// A smoother's outputs for n epochs as the options ask (forward, backward, smoothed sigma, covariance).
+void allocate_smoother(SmootherResult& res, std::size_t n, const SmootherOptions& opt);
 /// SmootherResult::position_gap_s from the forward and backward filters' used position fixes.
 void compute_gaps(std::span<const EpochObservations> e, SmootherResult& r);
 

@@ -18,10 +18,7 @@ SmootherResult rts_smooth(std::span<const EpochObservations> e, const AbsoluteMo
   if (!check_epochs(e, res)) return res;
   const std::size_t n = e.size();
   const Runner R{e, p, opt, odometer_origin(e)};
-  if (opt.keep_forward) allocate(res.forward, n);
-  if (opt.keep_backward) allocate(res.backward, n);
-  allocate(res.smoothed, n, opt.smoothed_sigma);
-  if (opt.store_covariance) res.smoothed_covariance.resize(n);
+  allocate_smoother(res, n, opt);
   run_backward(R, res, nullptr);
   std::vector<StateVector> fx_post(n), fx_pred(n);
   std::vector<StateMatrix> fP_post(n), fP_pred(n);
