@@ -69,7 +69,8 @@ ConfigResult parse_config(std::string_view text, std::string_view source_name) {
   r.key("gps.geoid.grid_file", string(c.geoid.grid_file));
   auto& f = c.filter;
   r.key("filter.sigma_odometer_m", number(f.noise.odometer_m, 1e-6, 10.0));
-  r.key("filter.sigma_cant_rad", number(f.noise.beta_rad, 1e-7, 1.0));
+  r.key("filter.sigma_cant_rad", number(f.noise.beta_rad, 0.0, 1.0));
+  r.key("filter.sigma_cant_floor_rad", number(c.sigma_cant_floor_rad, 1e-9, 1.0));
   r.key("filter.sigma_gauge_m", number(f.noise.gauge_m, 1e-7, 1.0));
   r.key("filter.sigma_gradient_rad", number(f.noise.gradient_rad, 1e-7, 1.0));
   r.key("filter.sigma_curvature_per_m", number(f.noise.curvature_per_m, 1e-8, 1.0));

@@ -27,6 +27,24 @@ struct GeoidSpec {
   std::string grid_file;            ///< .pgm, resolved against the configuration file's folder
 };
 
+/// The absolute model's parameters as trolley-process defaults them: the model's own, except for
+/// the cant, whose defaults keep the track's short wavelengths (tools/bench/track_response,
+/// docs/processing-guide.md "Track parameters at short wavelengths"):
+/// - noise.beta_rad = 0: the cant observation's sigma is estimated from each pass's data
+///   (ProcessingConfig::sigma_cant_floor_rad). Table 6-2's a-priori 1 mrad is 30-50 times the noise
+///   of a servo inclinometer's corrected reading (32 urad estimated on the simulator's 20 urad
+///   sensor); against it the smoother kept 17 % of a 5 m cant wave and 53 % of a 3 m twist fault.
+/// - process.cant_second_derivative_rad_m2 = 1e-3 (Table 6-3: 1e-4). With the estimated sigma,
+///   1e-4 keeps 0.85 of a 3 m wave and 0.93 of the twist fault; 3e-4 0.996 and 0.96; 1e-3 1.00-1.02
+///   and 0.97-1.01 at 0.5-2 m/s, for 0.034 mm cant RMS on short-gps against 0.022 mm with 3e-4
+///   (the target is 0.1 mm): the D1 band (3-25 m) and a 3 m twist fault need the faster model.
+[[nodiscard]] inline estimation::AbsoluteModelParams default_filter_params() {
+  estimation::AbsoluteModelParams p;
+  p.noise.beta_rad = 0.0;
+  p.process.cant_second_derivative_rad_m2 = 1e-3;
+  return p;
+}
+
 struct ProcessingConfig {
   filters::MadParams mad;                  ///< [blunders] (5.2)-(5.4)
   int prefilter_half_width = 2;            ///< [prefilter] m of (5.5)-(5.16)
@@ -69,7 +87,11 @@ struct ProcessingConfig {
   bool projection_from_run = true;         ///< [gps.projection] unset: the run manifest's projection
   models::ProjectionSpec projection;       ///< [gps.projection]
   GeoidSpec geoid;                         ///< [gps.geoid]
-  estimation::AbsoluteModelParams filter;  ///< [filter] Tables 6-2, 6-3, gating, holds
+  estimation::AbsoluteModelParams filter = default_filter_params();  ///< [filter] Tables 6-2, 6-3, gating, holds
+  /// [filter] sigma_cant_floor_rad: lower bound of the cant observation sigma estimated from the
+  /// data (filter.sigma_cant_rad = 0): a quantised or frozen channel whose residuals are all zero
+  /// must not be trusted without limit. 5 urad: a quarter of the best servo inclinometers' noise.
+  double sigma_cant_floor_rad = 5e-6;
   int iterations = 2;                      ///< [filter] passes; >1 relinearises about the last smoothed solution
   double resample_step_m = 0.25;           ///< [products] track.csv spacing
   double twist_base_m = 3.0;               ///< [products] twist = (cant(l + b/2) - cant(l - b/2)) / b

@@ -10,6 +10,7 @@
 #include "processing/estimation/absolute_model.hpp"
 #include "processing/estimation/wrong_fix.hpp"
 #include "processing/filters/mad.hpp"
+#include "processing/filters/noise.hpp"
 #include "processing/filters/polyfir.hpp"
 #include "processing/filters/reconstruct.hpp"
 #include "processing/filters/sync.hpp"
@@ -163,7 +164,25 @@ struct PassAdc {
   VectorXd accel_x_m_s2;     // d2 path / dt2 (body x)
   VectorXd speed_m_s;        // |d path / dt|
   std::vector<uint8_t> valid_beta, valid_alpha, valid_gauge, clip;
+  double sigma_beta_rad = 0;  // R of the cant observation (cant_observation_sigma)
 };
+
+// The sigma of the cant observation beta_body: filter.sigma_cant_rad when set, else the cross
+// inclinometer's white noise estimated from the pass's raw readings and carried through the value
+// filter and the (4.36) correction (noise gain of a + T_R / dt b), floored at
+// filter.sigma_cant_floor_rad. Table 6-2's a-priori 1 mrad is 50 times the noise of the
+// simulated sensor (20 urad) and, against Table 6-3's process noise, made the smoother a low pass
+// that kept 17 % of a 5 m cant wave (tools/bench/track_response).
+double cant_observation_sigma(const ProcessingConfig& cfg, const VectorXd& beta_raw_pass, const std::vector<uint8_t>& ok,
+                              const filters::PolyFirSpec& val, const filters::PolyFirSpec& d1, double dt,
+                              double response_time_s) {
+  if (cfg.filter.noise.beta_rad > 0) return cfg.filter.noise.beta_rad;
+  const double raw = filters::white_noise_sigma(beta_raw_pass, ok, val);
+  const double gain = filters::combined_noise_gain(filters::poly_fir_coefficients(val), filters::poly_fir_coefficients(d1),
+                                                   response_time_s / dt);
+  const double s = raw * std::sqrt(gain);
+  return std::isfinite(s) ? std::max(s, cfg.sigma_cant_floor_rad) : cfg.sigma_cant_floor_rad;
+}
 
 }  // namespace
 
@@ -361,6 +380,7 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
   size_t gps_used_total = 0;
   size_t wrong_fix_total = 0;
   std::vector<std::string> sync_methods;  // per pass: which case of 5.3.4 applied
+  std::vector<double> cant_sigma_rad;       // per pass: the cant observation sigma used (rad)
   // Residual statistics over all passes: count, mean, RMS per quantity.
   struct ResidualStats {
     std::map<std::string, std::array<double, 3>> acc;  // n, sum, sum of squares
@@ -426,6 +446,7 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
                                            response_time_s);
     };
     VectorXd beta_u = undelay(beta_raw, A.valid_beta, cal.cross.response_time_s);
+    A.sigma_beta_rad = cant_observation_sigma(cfg, take(beta_raw), A.valid_beta, val, d1, dt, cal.cross.response_time_s);
     VectorXd alpha_u = undelay(alpha_raw, A.valid_alpha, cal.longitudinal.response_time_s);
     A.gauge_m = filters::poly_fir_apply(take(gauge.gauge_m), dt, val, filters::EdgeMode::Shift, A.valid_gauge);
     A.centre_y_m = filters::poly_fir_apply(take(gauge.centre_y_m), dt, val, filters::EdgeMode::Shift, A.valid_gauge);
@@ -531,6 +552,7 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
     sc.filter = {1, 2, filters::Derivative::Value};
     const bool pps_grid = filters::samples_on_epoch_grid(A.u, u_g, sc.match_tolerance_s);
     sync_methods.push_back(pps_grid ? "convolution (5.18): ADC on the PPS grid" : "local cubic polynomials (5.3.4)");
+    cant_sigma_rad.push_back(A.sigma_beta_rad);
     for (int iter = 0; iter < n_iter; ++iter) {
       // The previous solution lives on in `reference`, kappa_adc and tau_gps: free its columns
       // before the next smoothing allocates its own (the peak memory of a long run).
@@ -586,7 +608,7 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
           const Eigen::Index i = sl.k;
           const size_t iu = static_cast<size_t>(i);
           if (std::isfinite(A.distance_m[i])) o.mask |= estimation::kObsOdometer, o.odometer_m = A.distance_m[i];
-          if (clip_adc[iu] && A.valid_beta[iu] && std::isfinite(beta_obs[i])) o.mask |= estimation::kObsCant, o.beta_rad = beta_obs[i];
+          if (clip_adc[iu] && A.valid_beta[iu] && std::isfinite(beta_obs[i])) o.mask |= estimation::kObsCant, o.beta_rad = beta_obs[i], o.sigma_beta_rad = A.sigma_beta_rad;
           if (A.valid_gauge[iu] && std::isfinite(A.gauge_m[i])) o.mask |= estimation::kObsGauge, o.gauge_m = A.gauge_m[i];
           if (clip_adc[iu] && A.valid_alpha[iu] && std::isfinite(A.alpha_body[i]))
             o.mask |= estimation::kObsGradient, o.alpha_rad = dir * A.alpha_body[i];  // gradient of motion
@@ -893,7 +915,7 @@ bool process_run(const RawRun& run, const calibration::Calibration& cal, const P
     }
     size_t bridged = 0;
     for (Eigen::Index c = 0; c < res.position_gap_s.size(); ++c) bridged += res.position_gap_s[c] > 2.0;
-    pass_summary.push_back({{"pass", pass_no}, {"direction", dir > 0 ? "along" : "against"}, {"synchronisation", sync_methods.back()},
+    pass_summary.push_back({{"pass", pass_no}, {"direction", dir > 0 ? "along" : "against"}, {"synchronisation", sync_methods.back()}, {"cant_observation_sigma_rad", cant_sigma_rad.back()},
                             {"start_chainage_m", pass.start_m}, {"end_chainage_m", pass.end_m},
                             {"start_t_gps_s", (t0 + Duration::from_seconds(ua)).seconds()},
                             {"duration_s", ub - ua}, {"epochs", slots.size()}, {"gps_epochs", ng},

@@ -21,7 +21,7 @@ if(NPM_EXECUTABLE)
 else()
   message(WARNING "npm not found: report.html needs TROLLEY_REPORT_ASSETS at run time")
 endif()
-trolley_library(products SOURCES table.cpp report.cpp DEPS nlohmann_json::nlohmann_json)
+trolley_library(products SOURCES table.cpp report.cpp wave_fit.cpp DEPS nlohmann_json::nlohmann_json Eigen3::Eigen)
 target_compile_definitions(trolley_products PRIVATE
   TROLLEY_REPORT_ASSETS_BUILD="${_assets}/node_modules/uplot/dist"
   TROLLEY_REPORT_ASSETS_INSTALL="${CMAKE_INSTALL_FULL_DATADIR}/trolley/report")

@@ -2,3 +2,8 @@
 trolley_test(test_process_e2e SOURCES test_process_e2e.cpp DEPS trolley::products nlohmann_json::nlohmann_json
   TIMEOUT 900 LABELS integration)  # each test re-simulates and re-processes: minutes under ASan
 add_dependencies(test_process_e2e trolley-sim trolley-process)
+# A 5 m cant and gauge wave through sim -> process (issue 13; the bench track_response measures
+# the whole transfer function).
+trolley_test(test_track_response SOURCES test_track_response.cpp DEPS trolley::products
+  TIMEOUT 900 LABELS integration)
+add_dependencies(test_track_response trolley-sim trolley-process)

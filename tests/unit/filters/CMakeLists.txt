@@ -1,2 +1,3 @@
 trolley_test(test_filters SOURCES test_filters.cpp DEPS trolley::filters)
 trolley_test(test_sync_grid SOURCES test_sync_grid.cpp DEPS trolley::filters)
+trolley_test(test_noise SOURCES test_noise.cpp DEPS trolley::filters TIMEOUT 60)
