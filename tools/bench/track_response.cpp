@@ -80,8 +80,10 @@ struct Case {
 
 double accel_distance(double v) { return v * v / (2 * kAccel_m_s2); }
 
-// Length of the cruise: at least four waves and 60 m, so the fit sees whole periods.
-double cruise_length(const Case& c) { return c.kind != Kind::Fault ? std::max(60.0, 4 * c.wavelength_m) : 40.0; }
+// Length of the cruise: at least eight waves and 60 m. The phase of a 50 m wave from four waves
+// was good to only about 30 mm of chainage (the smoothed cant's 0.03 mm noise, correlated over
+// metres, against the 2 mm wave); eight halve that.
+double cruise_length(const Case& c) { return c.kind != Kind::Fault ? std::max(60.0, 8 * c.wavelength_m) : 40.0; }
 
 std::string scenario_text(const Case& c) {
   const double margin = accel_distance(c.speed_m_s) + 5.0;
