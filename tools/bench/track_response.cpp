@@ -98,10 +98,11 @@ std::string scenario_text(const Case& c) {
   s << "[track_errors]\n";
   const double lam = c.wavelength_m, k = 2 * std::numbers::pi / lam;
   if (c.kind == Kind::Waves) {
-    // Amplitudes: cant 2 mm and gauge 1 mm (several times the sensors' noise, well inside their
-    // range); lift for 1 mrad of gradient.
+    // Amplitudes: cant and gauge 2 mm (100 times the smoothed products' noise, so that the phase
+    // of a 50 m wave is good to about 10 mm of chainage; well inside the sensors' range); lift for
+    // 1 mrad of gradient.
     s << "cant = { sinusoids = [ { amplitude_mm = 2.0, wavelength_m = " << lam << " } ] }\n"
-      << "gauge = { sinusoids = [ { amplitude_mm = 1.0, wavelength_m = " << lam << ", phase_rad = 0.5 } ] }\n"
+      << "gauge = { sinusoids = [ { amplitude_mm = 2.0, wavelength_m = " << lam << ", phase_rad = 0.5 } ] }\n"
       << "lift = { sinusoids = [ { amplitude_mm = " << 1.0 / k << ", wavelength_m = " << lam << ", phase_rad = 1.0 } ] }\n";
   } else if (c.kind == Kind::Slew) {
     // 5e-4 1/m of curvature (R = 2 km).
