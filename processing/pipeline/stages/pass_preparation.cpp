@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "processing/filters/noise.hpp"
 #include "processing/filters/polyfir.hpp"
 #include "processing/models/inclinometer.hpp"
 #include "processing/numeric/numeric.hpp"
@@ -62,6 +63,7 @@ void prepare_adc(PreparedPass& P, const TimedInputs& in, const Reconstruction& r
                                          response_time_s);
   };
   VectorXd beta_u = undelay(rec.beta_raw, A.valid_beta, cal.cross.response_time_s);
+  A.sigma_beta_rad = cant_observation_sigma(cfg, take(rec.beta_raw), A.valid_beta, val, d1, dt, cal.cross.response_time_s);
   VectorXd alpha_u = undelay(rec.alpha_raw, A.valid_alpha, cal.longitudinal.response_time_s);
   A.gauge_m = filters::poly_fir_apply(take(rec.gauge.gauge_m), dt, val, filters::EdgeMode::Shift, A.valid_gauge);
   A.centre_y_m = filters::poly_fir_apply(take(rec.gauge.centre_y_m), dt, val, filters::EdgeMode::Shift, A.valid_gauge);
@@ -168,6 +170,17 @@ bool prepare_pass(const models::Pass& pass, int number, const TimedInputs& in, c
   select_gps(out, gps, geoid_points, cfg);
   merge_epochs(out);
   return true;
+}
+
+double cant_observation_sigma(const ProcessingConfig& cfg, const VectorXd& beta_raw, const std::vector<uint8_t>& ok,
+                              const filters::PolyFirSpec& val, const filters::PolyFirSpec& d1, double dt,
+                              double response_time_s) {
+  if (cfg.filter.noise.beta_rad > 0) return cfg.filter.noise.beta_rad;
+  const double raw = filters::white_noise_sigma(beta_raw, ok, val);
+  const double gain = filters::combined_noise_gain(filters::poly_fir_coefficients(val), filters::poly_fir_coefficients(d1),
+                                                   response_time_s / dt);
+  const double s = raw * std::sqrt(gain);
+  return std::isfinite(s) ? std::max(s, cfg.sigma_cant_floor_rad) : cfg.sigma_cant_floor_rad;
 }
 
 }  // namespace trolley::pipeline

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "processing/calibration/calibration.hpp"
+#include "processing/filters/polyfir.hpp"
 #include "processing/filters/sync.hpp"
 #include "processing/models/gps.hpp"
 #include "processing/models/odometer.hpp"
@@ -35,7 +36,19 @@ struct PassAdc {
   Eigen::VectorXd kappa_odo;     ///< the wheels' plan curvature, direction of motion, bias included (1/m)
   std::vector<uint8_t> valid_beta, valid_alpha, valid_gauge;
   std::vector<uint8_t> clip;     ///< 1 = at least clip_m inside the pass (per ADC sample)
+  double sigma_beta_rad = 0;     ///< sigma of the cant observation beta_body (cant_observation_sigma)
 };
+
+/// The sigma of the cant observation beta_body: filter.sigma_cant_rad when set (> 0), else the
+/// cross inclinometer's white noise estimated from the pass's raw readings `beta_raw` (valid where
+/// `ok`) and carried through the value filter `val` and the (4.36) correction with the rate filter
+/// `d1` (noise gain of a + T_R / dt b, filters/noise.hpp), floored at filter.sigma_cant_floor_rad.
+/// Table 6-2's a-priori 1 mrad is 50 times the noise of the simulated sensor (20 urad) and, against
+/// Table 6-3's process noise, made the smoother a low pass that kept 17 % of a 5 m cant wave
+/// (tools/bench/track_response; docs/processing-guide.md).
+[[nodiscard]] double cant_observation_sigma(const ProcessingConfig& cfg, const Eigen::VectorXd& beta_raw,
+                                            const std::vector<uint8_t>& ok, const filters::PolyFirSpec& val,
+                                            const filters::PolyFirSpec& d1, double dt, double response_time_s);
 
 /// One epoch of the filter: an ADC sample or a GPS fix, in time order.
 struct Slot {

@@ -107,7 +107,7 @@ void fill_observations(const PreparedPass& P, const GpsFixes& gps, const Process
     const Eigen::Index i = sl.k;
     const size_t iu = static_cast<size_t>(i);
     if (std::isfinite(A.distance_m[i])) o.mask |= estimation::kObsOdometer, o.odometer_m = A.distance_m[i];
-    if (A.clip[iu] && A.valid_beta[iu] && std::isfinite(it.beta_obs[i])) o.mask |= estimation::kObsCant, o.beta_rad = it.beta_obs[i];
+    if (A.clip[iu] && A.valid_beta[iu] && std::isfinite(it.beta_obs[i])) o.mask |= estimation::kObsCant, o.beta_rad = it.beta_obs[i], o.sigma_beta_rad = A.sigma_beta_rad;
     if (A.valid_gauge[iu] && std::isfinite(A.gauge_m[i])) o.mask |= estimation::kObsGauge, o.gauge_m = A.gauge_m[i];
     if (A.clip[iu] && A.valid_alpha[iu] && std::isfinite(A.alpha_body[i]))
       o.mask |= estimation::kObsGradient, o.alpha_rad = P.dir * A.alpha_body[i];  // gradient of motion

@@ -96,7 +96,7 @@ void add_pass(RunTotals& t, const PreparedPass& P, const PassSolution& S, const 
   }
   size_t bridged = 0;
   for (Eigen::Index c = 0; c < res.position_gap_s.size(); ++c) bridged += res.position_gap_s[c] > cfg.bridged_gap_s;
-  t.passes.push_back({{"pass", P.number}, {"direction", P.dir > 0 ? "along" : "against"}, {"synchronisation", P.sync_method()},
+  t.passes.push_back({{"pass", P.number}, {"direction", P.dir > 0 ? "along" : "against"}, {"synchronisation", P.sync_method()}, {"cant_observation_sigma_rad", P.A.sigma_beta_rad},
                       {"start_chainage_m", P.pass.start_m}, {"end_chainage_m", P.pass.end_m},
                       {"start_t_gps_s", (P.t0 + Duration::from_seconds(P.ua)).seconds()},
                       {"duration_s", P.ub - P.ua}, {"epochs", P.slots.size()}, {"gps_epochs", ng},
