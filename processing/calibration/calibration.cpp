@@ -1,5 +1,6 @@
 #include "processing/calibration/calibration.hpp"
 #include "config/reader/reader.hpp"
+#include "processing/numeric/numeric.hpp"
 
 #include <cmath>
 #include <iomanip>
@@ -8,7 +9,7 @@
 namespace trolley::calibration {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using numeric::kPi;
 
 using config::Key;
 
