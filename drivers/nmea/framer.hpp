@@ -92,6 +92,9 @@ class Framer {
   uint64_t offset() const { return counters_.bytes; }
   /// True while a sentence is in progress.
   bool in_sentence() const { return state_ != State::Idle && state_ != State::Discard; }
+  /// Stream offset of the start character of the sentence in progress (meaningful while
+  /// in_sentence()).
+  uint64_t sentence_offset() const { return start_offset_; }
 
  private:
   enum class State : uint8_t { Idle, Body, Checksum, Discard };

@@ -8,6 +8,7 @@ NmeaDriver::NmeaDriver(io::ByteStream& stream, log::RecordSink& sink, NmeaDriver
     : stream_(stream),
       config_(std::move(config)),
       reporter_(sink),
+      framer_(config_.char_time),
       epochs_(EpochAssembler::Config{config_.gps_source, config_.reference}) {
   buf_.resize(4096);
   scratch_.reserve(256);
@@ -44,24 +45,9 @@ void NmeaDriver::on_data(const io::ReadResult& r) {
   const std::span<const std::byte> data(buf_.data(), r.bytes);
   reporter_.add_bytes(r.bytes);
   reporter_.push(log::RecordType::RawBytes, r.first_byte_time, data);
-  for (size_t i = 0; i < data.size(); ++i) {
-    const auto c = static_cast<unsigned char>(data[i]);
-    if (c == '$' || c == '!') {
-      // A frame is emitted while pushing the start of the next one (truncation or missing CR LF),
-      // so the previous start is kept too.
-      prev_start_ = cur_start_;
-      cur_start_ = {framer_.offset(), r.first_byte_time + config_.char_time * static_cast<int64_t>(i)};
-    }
-    if (framer_.push(c)) {
-      const Frame& f = framer_.frame();
-      const HostTime arrival = f.offset == cur_start_.offset ? cur_start_.time
-                               : f.offset == prev_start_.offset ? prev_start_.time
-                                                                : r.first_byte_time;
-      on_frame(f, arrival);
-    }
-  }
+  framer_.feed(r.first_byte_time, data, [this](const Frame& f, HostTime arrival) { on_frame(f, arrival); });
   std::lock_guard lock(mutex_);
-  counters_ = framer_.counters();
+  counters_ = framer_.framer().counters();
 }
 
 void NmeaDriver::on_frame(const Frame& f, HostTime arrival) {

@@ -6,7 +6,7 @@
 //   - TimeMessage: for every trusted sentence that reports a GPS second (GGA, RMC, ZDA, GNS,
 //     PTNL,PJK, PTNL,GGK; see EpochAssembler::time_message), host time = arrival of the
 //     sentence's '$' = first_byte_time of the read holding it + (its offset in that read) ×
-//     char_time;
+//     char_time (nmea::sentence_arrival, the rule processing uses offline);
 //   - GpsFix: one per fix epoch (EpochAssembler), host time = arrival of the epoch's first
 //     sentence; emitted when the next epoch starts or the line goes quiet for read_timeout;
 //   - DeviceStatus: connect, disconnect, open failures, decode errors (bad checksum, missing
@@ -27,6 +27,7 @@
 #include "drivers/io/backoff.hpp"
 #include "drivers/io/reporter.hpp"
 #include "drivers/io/stream.hpp"
+#include "drivers/nmea/arrival.hpp"
 #include "drivers/nmea/epoch.hpp"
 #include "drivers/nmea/framer.hpp"
 
@@ -62,10 +63,6 @@ class NmeaDriver final : public drivers::Driver {
   FramerCounters framer_counters() const;
 
  private:
-  struct Start {
-    uint64_t offset = UINT64_MAX;
-    HostTime time;
-  };
   void on_data(const io::ReadResult& r);
   void on_frame(const Frame& f, HostTime arrival);
   void push_fix();
@@ -74,11 +71,10 @@ class NmeaDriver final : public drivers::Driver {
   io::ByteStream& stream_;
   NmeaDriverConfig config_;
   io::DeviceReporter reporter_;
-  Framer framer_;
+  TimedFramer framer_;  ///< stamps each sentence with nmea::sentence_arrival()
   EpochAssembler epochs_;
   std::vector<std::byte> buf_;
   std::vector<std::byte> scratch_;
-  Start cur_start_, prev_start_;
   mutable std::mutex mutex_;
   std::optional<std::pair<log::GpsFix, HostTime>> latest_;
   FramerCounters counters_;

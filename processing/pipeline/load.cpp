@@ -2,8 +2,8 @@
 
 #include <cmath>
 
+#include "drivers/nmea/arrival.hpp"
 #include "drivers/nmea/epoch.hpp"
-#include "drivers/nmea/framer.hpp"
 #include "drivers/nmea/sentences.hpp"
 #include "timing/utc.hpp"
 
@@ -11,33 +11,19 @@ namespace trolley::pipeline {
 namespace {
 
 // Turns the raw NMEA byte stream of one source into epochs and time messages with the
-// driver's own epoch logic (drivers/nmea/epoch.hpp), so offline and live decode alike. Each
-// sentence's arrival is its chunk's first-byte time plus its offset in the chunk x the
-// character time of the line.
+// driver's own framing, arrival rule (nmea::TimedFramer) and epoch logic (drivers/nmea/epoch.hpp),
+// so offline and live decode and time alike.
 class NmeaAssembler {
  public:
-  NmeaAssembler(RawRun& run, uint16_t source, double char_time_ns)
-      : run_(run), char_ns_(char_time_ns), epochs_(config(run, source)) {}
+  NmeaAssembler(RawRun& run, uint16_t source, Duration char_time)
+      : run_(run), framer_(char_time), epochs_(config(run, source)) {}
 
   void feed(HostTime chunk_first_byte, std::span<const std::byte> bytes) {
-    const uint64_t chunk_offset = framer_.offset();
-    for (size_t i = 0; i < bytes.size(); ++i) {
-      if (framer_.push(bytes[i])) {
-        const auto& f = framer_.frame();
-        // A sentence that began in an earlier chunk keeps that chunk's back-dated start.
-        const HostTime start =
-            f.offset >= chunk_offset
-                ? chunk_first_byte + Duration::from_ns(std::llround(static_cast<double>(f.offset - chunk_offset) * char_ns_))
-                : pending_start_;
-        on_frame(f, start);
-      }
-    }
-    if (framer_.in_sentence() && !pending_) pending_start_ = chunk_first_byte, pending_ = true;
-    if (!framer_.in_sentence()) pending_ = false;
+    framer_.feed(chunk_first_byte, bytes, [this](const nmea::Frame& f, HostTime start) { on_frame(f, start); });
   }
 
   void finish() {
-    if (framer_.finish()) on_frame(framer_.frame(), pending_start_);
+    framer_.finish([this](const nmea::Frame& f, HostTime start) { on_frame(f, start); });
     if (epochs_.flush()) take_fix();
   }
 
@@ -101,11 +87,8 @@ class NmeaAssembler {
   }
 
   RawRun& run_;
-  double char_ns_;
-  nmea::Framer framer_;
+  nmea::TimedFramer framer_;
   nmea::EpochAssembler epochs_;
-  HostTime pending_start_;
-  bool pending_ = false;
   bool dated_ = false;  ///< a dated sentence from this receiver was seen
 };
 
@@ -154,7 +137,7 @@ bool load_run(const std::filesystem::path& dir, RawRun& out, std::string& error,
         if (!out.manifest_ok || is_nmea_source(out.manifest, h.source, baud)) {
           auto it = nmea.find(h.source);
           if (it == nmea.end())
-            it = nmea.try_emplace(h.source, out, h.source, 10.0 * 1e9 / static_cast<double>(baud)).first;
+            it = nmea.try_emplace(h.source, out, h.source, nmea::line_char_time(static_cast<uint64_t>(baud > 0 ? baud : kDefaultGpsBaud))).first;
           out.nmea.bytes += v.payload.size();
           it->second.feed(h.host_time, v.payload);
         }

@@ -13,8 +13,8 @@
 #include <nlohmann/json.hpp>
 
 #include "daq/log/reader.hpp"
+#include "drivers/nmea/arrival.hpp"
 #include "drivers/nmea/epoch.hpp"
-#include "drivers/nmea/framer.hpp"
 #include "drivers/nmea/sentences.hpp"
 #include "timing/offline.hpp"
 #include "timing/utc.hpp"
@@ -39,33 +39,20 @@ struct RunTiming {
 
 namespace {
 /// Re-decodes the raw NMEA of one receiver into time messages, each stamped with the arrival of
-/// its first character (record host time + index x character time), as the NMEA driver does live.
+/// its first character (nmea::TimedFramer, the rule the NMEA driver applies live).
 struct RawNmeaTimes {
-  nmea::Framer framer;
+  nmea::TimedFramer framer;
   nmea::EpochAssembler epochs;
-  Duration char_time;
-  struct Start {
-    uint64_t offset = 0;
-    HostTime time;
-  } cur, prev;
   RawNmeaTimes(uint16_t source, std::optional<GpsTime> reference, Duration ct)
-      : epochs(nmea::EpochAssembler::Config{source, reference}), char_time(ct) {}
+      : framer(ct), epochs(nmea::EpochAssembler::Config{source, reference}) {}
   template <class Out>
   void feed(HostTime first_byte, std::span<const std::byte> data, Out&& out) {
-    for (size_t i = 0; i < data.size(); ++i) {
-      const auto c = static_cast<unsigned char>(data[i]);
-      if (c == '$' || c == '!') {
-        prev = cur;
-        cur = {framer.offset(), first_byte + char_time * static_cast<int64_t>(i)};
-      }
-      if (!framer.push(c)) continue;
-      const auto& f = framer.frame();
-      if (!f.trusted()) continue;
-      const HostTime arrival = f.offset == cur.offset ? cur.time : f.offset == prev.offset ? prev.time : first_byte;
+    framer.feed(first_byte, data, [&](const nmea::Frame& f, HostTime arrival) {
+      if (!f.trusted()) return;
       const auto d = nmea::decode(f.text);
-      if (!d.ok() || !d.supported()) continue;
+      if (!d.ok() || !d.supported()) return;
       if (auto tm = epochs.time_message(d.message)) out(arrival, *tm);
-    }
+    });
   }
 };
 }  // namespace
@@ -94,7 +81,7 @@ bool load_run_timing(const std::string& run, RunTiming& out, std::string& error,
     if (si.details.is_object() && si.details.contains("baud") && si.details["baud"].is_number_integer())
       baud = si.details["baud"].get<int64_t>();
     if (baud <= 0) baud = 9600;
-    raw[si.id] = std::make_unique<RawNmeaTimes>(si.id, reference, Duration::from_ns(10 * 1000000000LL / baud));
+    raw[si.id] = std::make_unique<RawNmeaTimes>(si.id, reference, nmea::line_char_time(static_cast<uint64_t>(baud)));
   }
   log::RecordView v;
   while (rd.next(v)) {

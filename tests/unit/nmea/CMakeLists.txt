@@ -7,3 +7,4 @@ trolley_test(test_nmea_tool SOURCES test_cmd_nmea.cpp DEPS nlohmann_json::nlohma
 if(TARGET test_nmea_tool)
   add_dependencies(test_nmea_tool trolley-log)
 endif()
+trolley_test(test_nmea_arrival SOURCES test_arrival.cpp DEPS trolley::nmea trolley::pipeline TIMEOUT 120)
