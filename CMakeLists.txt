@@ -36,6 +36,7 @@ pkg_check_modules(MODBUS REQUIRED IMPORTED_TARGET libmodbus)
 pkg_check_modules(GPIOD REQUIRED IMPORTED_TARGET libgpiod)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+find_package(CLI11 2.1 REQUIRED CONFIG)
 find_library(GEOGRAPHICLIB_LIBRARY NAMES GeographicLib Geographic REQUIRED)
 find_path(GEOGRAPHICLIB_INCLUDE_DIR GeographicLib/Config.h REQUIRED)
 add_library(GeographicLib::GeographicLib UNKNOWN IMPORTED)
@@ -147,6 +148,9 @@ endmacro()
 configure_file(${PROJECT_SOURCE_DIR}/tools/version.hpp.in ${PROJECT_BINARY_DIR}/generated/trolley/version.hpp @ONLY)
 
 # ---- modules, in dependency order: timing <- daq/log <- drivers <- daq, processing <- tools ----
+# cli (program front ends: CLI11 conventions, progress bar) includes nothing of the project and
+# may be used by every program.
+add_subdirectory(cli)
 add_subdirectory(timing)
 add_subdirectory(daq/log)
 add_subdirectory(drivers)

@@ -8,7 +8,7 @@ PACKAGES=(
   build-essential cmake ninja-build pkg-config g++ clang libclang-rt-14-dev git
   # libraries
   libeigen3-dev libgeographiclib-dev libmodbus-dev libgpiod-dev gpiod libtomlplusplus-dev
-  nlohmann-json3-dev pps-tools libsystemd-dev
+  nlohmann-json3-dev pps-tools libsystemd-dev libcli11-dev
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev python3 python3-pymodbus python3-serial
   # nodejs on these machines ships npm itself (Debian's npm package conflicts with it)

@@ -1,17 +1,16 @@
 // trolley-process: from a recorded run to the smoothed centre line and track parameters.
-//   trolley-process run RUN -o OUT [--calibration CAL] [--config CFG] [--quiet]
+//   trolley-process run RUN -o OUT [--calibration CAL] [--config CFG] [--raw] [--quiet]
 // Exit codes: 0 products written; 1 the run cannot be processed (unreadable, empty, missing
 // channel, no GPS); 2 usage or configuration error (unknown key, bad value, missing file).
-#include <unistd.h>
-
 #include <chrono>
 #include <cstdio>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <string>
 #include <vector>
 
+#include "cli/cli.hpp"
+#include "cli/progress.hpp"
 #include "processing/calibration/calibration.hpp"
 #include "processing/pipeline/config.hpp"
 #include "processing/pipeline/load.hpp"
@@ -25,44 +24,18 @@ using namespace trolley;
 
 namespace {
 
-constexpr const char* kUsage =
-    "usage: trolley-process run RUN -o OUT [--calibration CAL] [--config CFG] [--raw] [--quiet]\n"
-    "\n"
-    "Processes a run directory (as written by trolleyd or trolley-sim log) and writes to OUT:\n"
+constexpr const char* kDescription =
+    "Processes a run directory (as written by trolleyd or trolley-sim log) into the smoothed centre\n"
+    "line and track parameters.";
+constexpr const char* kRunFooter =
+    "Writes to OUT:\n"
     "  epochs.csv    one row per filter epoch: smoothed centre line and track parameters with sigma\n"
     "  track.csv     the same resampled at equidistant chainage (products.resample_step_m)\n"
     "  summary.json  inputs, counts, timing quality, passes, rejected observations\n"
     "  report.html   self-contained charts of plan, height, cant, twist, gauge, gradient\n"
+    "A progress bar is drawn on stderr when it is a terminal.\n"
     "\n"
-    "  --calibration CAL  calibration.toml to use instead of the run's snapshot\n"
-    "  --config CFG       processing configuration (config/processing.example.toml); defaults\n"
-    "                     are the thesis's values (Tables 6-2, 6-3)\n"
-    "  --quiet            no progress bar\n"
-    "  --raw              also write raw_adc.csv and raw_gps.csv (the reconstructed measurements\n"
-    "                     before filtering and the GPS positions reduced to the centre line) and\n"
-    "                     forward.csv (the forward filter alone, columns as epochs.csv)\n"
-    "\n"
-    "exit codes: 0 ok, 1 the run cannot be processed, 2 usage or configuration error\n";
-
-// A progress bar on a terminal, nothing otherwise.
-class Progress {
- public:
-  explicit Progress(bool enabled) : on_(enabled && isatty(STDERR_FILENO)) {}
-  void operator()(double f, const char* stage) {
-    if (!on_) return;
-    const int w = 40, k = static_cast<int>(f * w + 0.5);
-    std::fprintf(stderr, "\r[%.*s%*s] %3d%% %-12s", k, "########################################", w - k, "",
-                 static_cast<int>(f * 100 + 0.5), stage);
-    if (f >= 1.0) std::fputc('\n', stderr);
-    std::fflush(stderr);
-  }
-  void done() {
-    if (on_) std::fputc('\n', stderr);
-  }
-
- private:
-  bool on_;
-};
+    "exit codes: 0 ok, 1 the run cannot be processed, 2 usage or configuration error";
 
 int fail(int code, const std::string& msg) {
   std::fprintf(stderr, "trolley-process: %s\n", msg.c_str());
@@ -72,46 +45,27 @@ int fail(int code, const std::string& msg) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::vector<std::string> a(argv + 1, argv + argc);
-  if (a.empty() || a[0] == "--help" || a[0] == "-h" || a[0] == "help") {
-    std::fputs(kUsage, a.empty() ? stderr : stdout);
-    return a.empty() ? 2 : 0;
-  }
-  if (a[0] == "--version") {
-    std::printf("trolley-process %s\n", kVersion);
-    return 0;
-  }
-  if (a[0] != "run") return fail(2, "unknown command '" + a[0] + "' (try --help)");
   std::string run_dir, out_dir, cal_path, cfg_path;
   bool quiet = false, raw = false;
-  for (size_t i = 1; i < a.size(); ++i) {
-    auto value = [&](std::string& dst) {
-      if (i + 1 >= a.size()) return false;
-      dst = a[++i];
-      return true;
-    };
-    if (a[i] == "--help" || a[i] == "-h") {
-      std::fputs(kUsage, stdout);
-      return 0;
-    } else if (a[i] == "-o" || a[i] == "--output") {
-      if (!value(out_dir)) return fail(2, a[i] + " needs a directory");
-    } else if (a[i] == "--calibration") {
-      if (!value(cal_path)) return fail(2, "--calibration needs a file");
-    } else if (a[i] == "--config") {
-      if (!value(cfg_path)) return fail(2, "--config needs a file");
-    } else if (a[i] == "--raw") {
-      raw = true;
-    } else if (a[i] == "--quiet" || a[i] == "-q") {
-      quiet = true;
-    } else if (!a[i].empty() && a[i][0] == '-') {
-      return fail(2, "unknown option " + a[i]);
-    } else if (run_dir.empty()) {
-      run_dir = a[i];
-    } else {
-      return fail(2, "more than one run given: " + a[i]);
-    }
-  }
-  if (run_dir.empty() || out_dir.empty()) return fail(2, "run needs RUN and -o OUT (try --help)");
+  CLI::App app(kDescription, "trolley-process");
+  cli::setup(app);
+  cli::add_version(app, kVersion);
+  app.require_subcommand(1);
+  CLI::App* run_cmd = app.add_subcommand("run", "process run directory RUN into OUT");
+  run_cmd->footer(kRunFooter);
+  run_cmd->add_option("RUN", run_dir, "run directory")->required()->type_name("DIR");
+  run_cmd->add_option("-o,--output", out_dir, "output directory (created if missing)")->required()->type_name("OUT");
+  run_cmd->add_option("--calibration", cal_path, "calibration.toml to use instead of the run's snapshot")
+      ->type_name("CAL");
+  run_cmd->add_option("--config", cfg_path,
+                      "processing configuration (config/processing.example.toml); default: the thesis's "
+                      "Tables 6-2, 6-3")
+      ->type_name("CFG");
+  run_cmd->add_flag("--raw", raw,
+                    "also write raw_adc.csv, raw_gps.csv (measurements before filtering, GPS reduced to the "
+                    "centre line) and forward.csv (the forward filter alone)");
+  run_cmd->add_flag("-q,--quiet", quiet, "no progress bar");
+  if (const auto rc = cli::parse(app, argc, argv)) return *rc;
 
   pipeline::ProcessingConfig cfg;
   if (!cfg_path.empty()) {
@@ -120,11 +74,11 @@ int main(int argc, char** argv) {
     cfg = r.config;
   }
   const auto t_start = std::chrono::steady_clock::now();
-  Progress bar(!quiet);
+  cli::ProgressBar bar(!quiet);
   pipeline::RawRun run;
   std::string err;
   if (!fs::is_directory(run_dir)) return fail(1, run_dir + ": not a run directory");
-  if (!pipeline::load_run(run_dir, run, err, [&](double f) { bar(0.3 * f, "load"); })) return fail(1, err);
+  if (!pipeline::load_run(run_dir, run, err, [&](double f) { bar.update(0.3 * f, "load"); })) return fail(1, err);
 
   calibration::ParseResult cal;
   if (!cal_path.empty()) {
@@ -151,7 +105,7 @@ int main(int argc, char** argv) {
   pipeline::ProcessResult res;
   res.with_raw = raw;
   if (!pipeline::process_run(run, cal.calibration, cfg, *time_map, res, err,
-                             [&](double f, const char* s) { bar(0.3 + 0.65 * f, s); })) {
+                             [&](double f, const char* s) { bar.update(0.3 + 0.65 * f, s); })) {
     bar.done();
     return fail(1, err);
   }
@@ -185,6 +139,7 @@ int main(int argc, char** argv) {
   summary["wall_time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
 
   const fs::path out(out_dir);
+  bar.update(0.95, "write");
   if (!res.epochs.write_csv((out / "epochs.csv").string(), err, 15)) return fail(1, err);
   if (!res.track.write_csv((out / "track.csv").string(), err, 15)) return fail(1, err);
   if (raw && (!res.raw_adc.write_csv((out / "raw_adc.csv").string(), err, 15) ||
@@ -202,6 +157,7 @@ int main(int argc, char** argv) {
                         {"timing", timing_summary.value("method", "")}, {"software", kVersion}};
   products::ReportInput ri{run.manifest.run_name.empty() ? run_dir : run.manifest.run_name, &res.track, key};
   if (!products::write_report((out / "report.html").string(), ri, products::report_assets_dir(), err)) return fail(1, err);
+  bar.update(1.0, "done");
   bar.done();
   std::printf("%s\n%s\n%s\n%s\n", (out / "epochs.csv").c_str(), (out / "track.csv").c_str(),
               (out / "summary.json").c_str(), (out / "report.html").c_str());

@@ -12,18 +12,6 @@
 namespace trolley::logtool {
 namespace {
 
-constexpr const char* kHelp =
-    "usage: trolley-log cat RUN [--source S] [--type T] [--json] [--limit N]\n"
-    "Prints the records of run directory RUN in log order, one per line.\n"
-    "  --source S  only source S (numeric id or the name in the manifest); repeatable\n"
-    "  --type T    only type T (raw adc odometer pps time clock gap marker status config fix ...,\n"
-    "              or a numeric code); repeatable\n"
-    "  --json      JSON lines: {type, source, sequence, host_time_ns, gps_time_ns, flags,\n"
-    "              payload{...}, segment, offset}\n"
-    "  --limit N   stop after N records\n"
-    "Damage found while reading is summarised on stderr. Exit 0, or 1 if the run was damaged,\n"
-    "2 on bad usage or an unreadable run.\n";
-
 bool parse_u64(const std::string& s, uint64_t& v) {
   if (s.empty()) return false;
   char* end = nullptr;
@@ -31,48 +19,19 @@ bool parse_u64(const std::string& s, uint64_t& v) {
   return end && *end == '\0';
 }
 
-int cat(const std::vector<std::string>& args) {
+struct CatOptions {
   std::string run;
   bool json = false;
   std::vector<std::string> source_args, type_args;
   uint64_t limit = UINT64_MAX;
-  for (size_t i = 0; i < args.size(); ++i) {
-    const auto& a = args[i];
-    auto value = [&](const char* opt) -> std::optional<std::string> {
-      if (i + 1 >= args.size()) {
-        std::fprintf(stderr, "trolley-log cat: %s needs a value\n", opt);
-        return std::nullopt;
-      }
-      return args[++i];
-    };
-    if (a == "--help" || a == "-h") {
-      std::fputs(kHelp, stdout);
-      return 0;
-    } else if (a == "--json") {
-      json = true;
-    } else if (a == "--source" || a == "--type" || a == "--limit") {
-      auto v = value(a.c_str());
-      if (!v) return 2;
-      if (a == "--source") source_args.push_back(*v);
-      else if (a == "--type") type_args.push_back(*v);
-      else if (!parse_u64(*v, limit)) {
-        std::fprintf(stderr, "trolley-log cat: --limit: not a number: %s\n", v->c_str());
-        return 2;
-      }
-    } else if (!a.empty() && a[0] == '-') {
-      std::fprintf(stderr, "trolley-log cat: unknown option %s\n%s", a.c_str(), kHelp);
-      return 2;
-    } else if (run.empty()) {
-      run = a;
-    } else {
-      std::fprintf(stderr, "trolley-log cat: one run directory only\n");
-      return 2;
-    }
-  }
-  if (run.empty()) {
-    std::fputs(kHelp, stderr);
-    return 2;
-  }
+};
+
+int cat(const CatOptions& opt) {
+  const std::string& run = opt.run;
+  const bool json = opt.json;
+  const auto& source_args = opt.source_args;
+  const auto& type_args = opt.type_args;
+  const uint64_t limit = opt.limit;
   log::RunReader rd;
   std::string err;
   if (!rd.open(run, err)) {
@@ -147,7 +106,31 @@ int cat(const std::vector<std::string>& args) {
   return 0;
 }
 
+CommandRun cat_setup(CLI::App& app) {
+  auto o = std::make_shared<CatOptions>();
+  app.footer(
+      "Prints the records of run directory RUN in log order, one per line. Damage found while\n"
+      "reading is summarised on stderr. Exit 0, or 1 if the run was damaged, 2 on bad usage or an\n"
+      "unreadable run.");
+  app.add_option("RUN", o->run, "run directory")->required()->type_name("DIR");
+  app.add_option("--source", o->source_args, "only source S (numeric id or the name in the manifest); repeatable")
+      ->type_name("S")
+      ->allow_extra_args(false);
+  app.add_option("--type", o->type_args,
+                 "only type T (raw adc odometer pps time clock gap marker status config fix ..., or a numeric "
+                 "code); repeatable")
+      ->type_name("T")
+      ->allow_extra_args(false);
+  app.add_flag("--json", o->json,
+               "JSON lines: {type, source, sequence, host_time_ns, gps_time_ns, flags, payload{...}, segment, "
+               "offset}");
+  app.add_option("--limit", o->limit, "stop after N records")->type_name("N")
+      ->check(cli::Unsigned());
+  return [o] { return cat(*o); };
+}
+
 }  // namespace
 }  // namespace trolley::logtool
 
-TROLLEY_LOG_COMMAND("cat", "print records (filter by --source/--type, --json for JSON lines)", trolley::logtool::cat);
+TROLLEY_LOG_COMMAND("cat", "print records (filter by --source/--type, --json for JSON lines)",
+                    trolley::logtool::cat_setup);

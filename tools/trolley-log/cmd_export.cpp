@@ -18,58 +18,14 @@
 namespace trolley::logtool {
 namespace {
 
-constexpr const char* kHelp =
-    "usage: trolley-log export RUN --type T [--csv | --json] [--source S] [-o FILE]\n"
-    "Exports all records of type T (raw adc odometer pps time clock gap marker status config fix,\n"
-    "or a numeric code) of run directory RUN.\n"
-    "  --csv       CSV with a header line (default): host_time_ns,gps_time_ns,source,sequence,\n"
-    "              flags, then the payload fields (adc: scan_duration_ns,raw0..,volts0..)\n"
-    "  --json      JSON lines with the same flattened fields\n"
-    "  --source S  only source S (numeric id or manifest name)\n"
-    "  -o FILE     write to FILE instead of stdout\n"
-    "  --retime    add gps_retimed_ns, gps_retimed_sigma_ns, gps_retimed_bound_ns: the offline\n"
-    "              two-sided re-timing of `trolley-log timing` (empty when unknown)\n"
-    "Exit 0, 1 if the run was damaged (the readable records are still exported), 2 on bad usage.\n";
-
-int export_cmd(const std::vector<std::string>& args) {
+struct ExportOptions {
   std::string run, type_arg, source_arg, out_path;
   bool json = false, retime = false;
-  for (size_t i = 0; i < args.size(); ++i) {
-    const auto& a = args[i];
-    auto value = [&]() -> std::optional<std::string> {
-      if (i + 1 >= args.size()) {
-        std::fprintf(stderr, "trolley-log export: %s needs a value\n", a.c_str());
-        return std::nullopt;
-      }
-      return args[++i];
-    };
-    if (a == "--help" || a == "-h") {
-      std::fputs(kHelp, stdout);
-      return 0;
-    } else if (a == "--csv") {
-      json = false;
-    } else if (a == "--json") {
-      json = true;
-    } else if (a == "--retime") {
-      retime = true;
-    } else if (a == "--type" || a == "--source" || a == "-o") {
-      auto v = value();
-      if (!v) return 2;
-      (a == "--type" ? type_arg : a == "--source" ? source_arg : out_path) = *v;
-    } else if (!a.empty() && a[0] == '-') {
-      std::fprintf(stderr, "trolley-log export: unknown option %s\n%s", a.c_str(), kHelp);
-      return 2;
-    } else if (run.empty()) {
-      run = a;
-    } else {
-      std::fprintf(stderr, "trolley-log export: one run directory only\n");
-      return 2;
-    }
-  }
-  if (run.empty() || type_arg.empty()) {
-    std::fputs(kHelp, stderr);
-    return 2;
-  }
+};
+
+int export_cmd(const ExportOptions& args) {
+  const std::string &run = args.run, &type_arg = args.type_arg, &source_arg = args.source_arg, &out_path = args.out_path;
+  const bool json = args.json, retime = args.retime;
   uint16_t type = 0;
   if (auto rt = log::type_from_name(type_arg)) {
     type = static_cast<uint16_t>(*rt);
@@ -180,7 +136,31 @@ int export_cmd(const std::vector<std::string>& args) {
   return 0;
 }
 
+CommandRun export_setup(CLI::App& app) {
+  auto o = std::make_shared<ExportOptions>();
+  app.footer(
+      "Exports all records of type T of run directory RUN. Exit 0, 1 if the run was damaged (the\n"
+      "readable records are still exported), 2 on bad usage.");
+  app.add_option("RUN", o->run, "run directory")->required()->type_name("DIR");
+  app.add_option("--type", o->type_arg,
+                 "record type: raw adc odometer pps time clock gap marker status config fix, or a numeric code")
+      ->required()
+      ->type_name("T");
+  auto* csv = app.add_flag_callback("--csv", [o] { o->json = false; },
+                                    "CSV with a header line (default): host_time_ns,gps_time_ns,source,sequence,"
+                                    "flags, then the payload fields (adc: scan_duration_ns,raw0..,volts0..)");
+  auto* json = app.add_flag("--json", o->json, "JSON lines with the same flattened fields");
+  csv->excludes(json);
+  app.add_option("--source", o->source_arg, "only source S (numeric id or manifest name)")->type_name("S");
+  app.add_option("-o", o->out_path, "write to FILE instead of stdout")->type_name("FILE");
+  app.add_flag("--retime", o->retime,
+               "add gps_retimed_ns, gps_retimed_sigma_ns, gps_retimed_bound_ns: the offline two-sided re-timing "
+               "of `trolley-log timing` (empty when unknown)");
+  return [o] { return export_cmd(*o); };
+}
+
 }  // namespace
 }  // namespace trolley::logtool
 
-TROLLEY_LOG_COMMAND("export", "export one record type as CSV (--csv) or JSON lines (--json)", trolley::logtool::export_cmd);
+TROLLEY_LOG_COMMAND("export", "export one record type as CSV (--csv) or JSON lines (--json)",
+                    trolley::logtool::export_setup);

@@ -12,14 +12,6 @@
 namespace trolley::logtool {
 namespace {
 
-constexpr const char* kHelp =
-    "usage: trolley-log info RUN [--json]\n"
-    "Summarises run directory RUN: manifest (name, start/stop, software, host, state), sources\n"
-    "with record counts per type, host and GPS time spans, gaps (records/bytes lost), sequence\n"
-    "continuity, corruption and truncation found by the reader, and the verify verdict.\n"
-    "  --json   the same as one JSON object\n"
-    "Exit status as verify: 0 clean, 1 damaged but readable, 2 unreadable.\n";
-
 std::string iso_unix(int64_t ns) {
   if (ns == 0) return "-";
   const int64_t s = ns >= 0 ? ns / 1000000000 : (ns - 999999999) / 1000000000;
@@ -50,28 +42,14 @@ std::string type_label(uint16_t code) {
   return n == "unknown" ? "type" + std::to_string(code) : std::string(n);
 }
 
-int info(const std::vector<std::string>& args) {
+struct InfoOptions {
   std::string run;
   bool json = false;
-  for (const auto& a : args) {
-    if (a == "--help" || a == "-h") {
-      std::fputs(kHelp, stdout);
-      return 0;
-    }
-    if (a == "--json") json = true;
-    else if (!a.empty() && a[0] == '-') {
-      std::fprintf(stderr, "trolley-log info: unknown option %s\n%s", a.c_str(), kHelp);
-      return 2;
-    } else if (run.empty()) run = a;
-    else {
-      std::fprintf(stderr, "trolley-log info: one run directory only\n");
-      return 2;
-    }
-  }
-  if (run.empty()) {
-    std::fputs(kHelp, stderr);
-    return 2;
-  }
+};
+
+int info(const InfoOptions& opt) {
+  const std::string& run = opt.run;
+  const bool json = opt.json;
   log::RunReader rd;
   std::string err;
   if (!rd.open(run, err)) {
@@ -192,8 +170,20 @@ int info(const std::vector<std::string>& args) {
   return static_cast<int>(s.verdict);
 }
 
+CommandRun info_setup(CLI::App& app) {
+  auto o = std::make_shared<InfoOptions>();
+  app.footer(
+      "Summarises run directory RUN: manifest (name, start/stop, software, host, state), sources\n"
+      "with record counts per type, host and GPS time spans, gaps (records/bytes lost), sequence\n"
+      "continuity, corruption and truncation found by the reader, and the verify verdict.\n"
+      "Exit status as verify: 0 clean, 1 damaged but readable, 2 unreadable.");
+  app.add_option("RUN", o->run, "run directory")->required()->type_name("DIR");
+  app.add_flag("--json", o->json, "the same as one JSON object");
+  return [o] { return info(*o); };
+}
+
 }  // namespace
 }  // namespace trolley::logtool
 
 TROLLEY_LOG_COMMAND("info", "summarise a run: sources, counts per type, time spans, gaps, damage",
-                    trolley::logtool::info);
+                    trolley::logtool::info_setup);

@@ -154,20 +154,10 @@ void print_frame(const nm::Frame& f, uint64_t skipped) {
   std::printf("%s\n", j.dump().c_str());
 }
 
-int cmd_nmea(const std::vector<std::string>& args) {
-  if (args.size() != 1 || args[0] == "--help" || args[0] == "-h") {
-    std::FILE* out = args.size() == 1 ? stdout : stderr;
-    std::fprintf(out,
-                 "usage: trolley-log nmea FILE|-\n"
-                 "Decodes a raw NMEA 0183 byte stream (GGA RMC ZDA GST GNS, $PTNL,PJK/GGK) to JSON lines,\n"
-                 "one object per sentence: offset, sentence, checksum status, talker, type, decoded fields\n"
-                 "(absent fields are omitted), or \"error\" with a reason. Lines starting with '#' are\n"
-                 "comments. Trimble PJK/GGK dates are read as mmddyy (Trimble's documentation).\n");
-    return args.size() == 1 ? 0 : 2;
-  }
-  std::FILE* in = args[0] == "-" ? stdin : std::fopen(args[0].c_str(), "rb");
+int cmd_nmea(const std::string& path) {
+  std::FILE* in = path == "-" ? stdin : std::fopen(path.c_str(), "rb");
   if (!in) {
-    std::fprintf(stderr, "trolley-log nmea: %s: %s\n", args[0].c_str(), std::strerror(errno));
+    std::fprintf(stderr, "trolley-log nmea: %s: %s\n", path.c_str(), std::strerror(errno));
     return 1;
   }
   nm::Framer framer;
@@ -201,14 +191,25 @@ int cmd_nmea(const std::vector<std::string>& args) {
                static_cast<unsigned long long>(c.too_long), static_cast<unsigned long long>(c.truncated),
                static_cast<unsigned long long>(c.bad_character), static_cast<unsigned long long>(c.garbage_bytes));
   if (read_error) {
-    std::fprintf(stderr, "trolley-log nmea: %s: read error\n", args[0].c_str());
+    std::fprintf(stderr, "trolley-log nmea: %s: read error\n", path.c_str());
     return 1;
   }
   return 0;
 }
 
+CommandRun nmea_setup(CLI::App& app) {
+  auto path = std::make_shared<std::string>();
+  app.footer(
+      "Decodes a raw NMEA 0183 byte stream (GGA RMC ZDA GST GNS, $PTNL,PJK/GGK) to JSON lines,\n"
+      "one object per sentence: offset, sentence, checksum status, talker, type, decoded fields\n"
+      "(absent fields are omitted), or \"error\" with a reason. Lines starting with '#' are\n"
+      "comments. Trimble PJK/GGK dates are read as mmddyy (Trimble's documentation).");
+  app.add_option("FILE", *path, "file to decode, - for stdin")->required();
+  return [path] { return cmd_nmea(*path); };
+}
+
 }  // namespace
 
-TROLLEY_LOG_COMMAND("nmea", "decode a raw NMEA byte stream to JSON lines", cmd_nmea);
+TROLLEY_LOG_COMMAND("nmea", "decode a raw NMEA byte stream to JSON lines", nmea_setup);
 
 }  // namespace trolley::logtool

@@ -152,19 +152,6 @@ bool load_run_timeline(const std::string& run, timing::OfflineTimeline& out, std
 
 namespace {
 
-constexpr const char* kHelp =
-    "usage: trolley-log timing RUN [--json] [--anomalies N] [--pps-source ID] [--gps-source ID]\n"
-    "Re-times run directory RUN offline: re-pairs the logged PPS pulses with the receiver's time\n"
-    "messages, fits a two-sided host->GPS model around every epoch (interpolating across PPS\n"
-    "gaps with an honest uncertainty) and reports: pairing delays and rejections, anomalies\n"
-    "(missed, double, wrong-second and outlier pulses, steps), fit residuals and drift, the live\n"
-    "model's states and steps, and how far the live GPS times of the records are from the\n"
-    "offline ones. See docs/timing.md.\n"
-    "  --json           one JSON object instead of text\n"
-    "  --anomalies N    list the first N anomalies with their times (default 20)\n"
-    "  --pps-source ID  / --gps-source ID: use one source (default: the one with most events)\n"
-    "Exit 0; 1 if the run is damaged or has no usable pulse/second pairs; 2 if unreadable or bad usage.\n";
-
 std::string utc_text(GpsTime g) {
   const auto u = timing::utc_from_gps(g);
   char buf[48];
@@ -173,45 +160,18 @@ std::string utc_text(GpsTime g) {
   return buf;
 }
 
-int timing_cmd(const std::vector<std::string>& args) {
+struct TimingOptions {
   std::string run;
   bool json = false;
-  size_t list_n = 20;
-  std::optional<uint16_t> want_pps, want_gps;
-  for (size_t i = 0; i < args.size(); ++i) {
-    const auto& a = args[i];
-    if (a == "--help" || a == "-h") {
-      std::fputs(kHelp, stdout);
-      return 0;
-    } else if (a == "--json") {
-      json = true;
-    } else if (a == "--anomalies" || a == "--pps-source" || a == "--gps-source") {
-      if (i + 1 >= args.size()) {
-        std::fprintf(stderr, "trolley-log timing: %s needs a value\n", a.c_str());
-        return 2;
-      }
-      char* end = nullptr;
-      const unsigned long n = std::strtoul(args[++i].c_str(), &end, 10);
-      if (!end || *end) {
-        std::fprintf(stderr, "trolley-log timing: %s: not a number: %s\n", a.c_str(), args[i].c_str());
-        return 2;
-      }
-      if (a == "--anomalies") list_n = n;
-      else (a == "--pps-source" ? want_pps : want_gps) = static_cast<uint16_t>(n);
-    } else if (!a.empty() && a[0] == '-') {
-      std::fprintf(stderr, "trolley-log timing: unknown option %s\n%s", a.c_str(), kHelp);
-      return 2;
-    } else if (run.empty()) {
-      run = a;
-    } else {
-      std::fprintf(stderr, "trolley-log timing: one run directory only\n");
-      return 2;
-    }
-  }
-  if (run.empty()) {
-    std::fputs(kHelp, stderr);
-    return 2;
-  }
+  size_t anomalies = 20;
+  std::optional<uint16_t> pps_source, gps_source;
+};
+
+int timing_cmd(const TimingOptions& opt) {
+  const std::string& run = opt.run;
+  const bool json = opt.json;
+  const size_t list_n = opt.anomalies;
+  const std::optional<uint16_t> want_pps = opt.pps_source, want_gps = opt.gps_source;
   RunTiming rt;
   std::string err;
   if (!load_run_timing(run, rt, err, want_pps, want_gps)) {
@@ -348,7 +308,32 @@ int timing_cmd(const std::vector<std::string>& args) {
   return 0;
 }
 
+CommandRun timing_setup(CLI::App& app) {
+  auto o = std::make_shared<TimingOptions>();
+  app.footer(
+      "Re-times run directory RUN offline: re-pairs the logged PPS pulses with the receiver's time\n"
+      "messages, fits a two-sided host->GPS model around every epoch (interpolating across PPS\n"
+      "gaps with an honest uncertainty) and reports: pairing delays and rejections, anomalies\n"
+      "(missed, double, wrong-second and outlier pulses, steps), fit residuals and drift, the live\n"
+      "model's states and steps, and how far the live GPS times of the records are from the\n"
+      "offline ones. See docs/timing.md.\n"
+      "Exit 0; 1 if the run is damaged or has no usable pulse/second pairs; 2 if unreadable or bad usage.");
+  app.add_option("RUN", o->run, "run directory")->required()->type_name("DIR");
+  app.add_flag("--json", o->json, "one JSON object instead of text");
+  app.add_option("--anomalies", o->anomalies, "list the first N anomalies with their times (default 20)")
+      ->type_name("N")
+      ->check(cli::Unsigned());
+  app.add_option("--pps-source", o->pps_source, "use this PPS source (default: the one with most events)")
+      ->type_name("ID")
+      ->check(cli::Unsigned());
+  app.add_option("--gps-source", o->gps_source, "use this receiver (default: the one with most time messages)")
+      ->type_name("ID")
+      ->check(cli::Unsigned());
+  return [o] { return timing_cmd(*o); };
+}
+
 }  // namespace
 }  // namespace trolley::logtool
 
-TROLLEY_LOG_COMMAND("timing", "offline re-timing: pairing, anomalies, two-sided fit, live vs offline", trolley::logtool::timing_cmd);
+TROLLEY_LOG_COMMAND("timing", "offline re-timing: pairing, anomalies, two-sided fit, live vs offline",
+                    trolley::logtool::timing_setup);

@@ -10,38 +10,14 @@
 namespace trolley::logtool {
 namespace {
 
-constexpr const char* kHelp =
-    "usage: trolley-log verify RUN [--quiet] [--json]\n"
-    "Reads every record of the run directory RUN, verifies every CRC, the segment headers, the\n"
-    "manifest, per-source sequence continuity (jumps must be explained by gap records) and the\n"
-    "record counts the manifest lists for a closed run.\n"
-    "  --quiet   print nothing, only set the exit code\n"
-    "  --json    print the result as one JSON object\n"
-    "exit status: 0 clean, 1 damaged but readable, 2 unreadable (or bad usage)\n";
-
-int verify(const std::vector<std::string>& args) {
+struct VerifyOptions {
   std::string run;
   bool quiet = false, json = false;
-  for (const auto& a : args) {
-    if (a == "--help" || a == "-h") {
-      std::fputs(kHelp, stdout);
-      return 0;
-    }
-    if (a == "--quiet" || a == "-q") quiet = true;
-    else if (a == "--json") json = true;
-    else if (!a.empty() && a[0] == '-') {
-      std::fprintf(stderr, "trolley-log verify: unknown option %s\n%s", a.c_str(), kHelp);
-      return 2;
-    } else if (run.empty()) run = a;
-    else {
-      std::fprintf(stderr, "trolley-log verify: one run directory only\n");
-      return 2;
-    }
-  }
-  if (run.empty()) {
-    std::fputs(kHelp, stderr);
-    return 2;
-  }
+};
+
+int verify(const VerifyOptions& opt) {
+  const std::string& run = opt.run;
+  const bool quiet = opt.quiet, json = opt.json;
   const auto s = log::summarize_run(run);
   const char* word = s.verdict == log::Verdict::Clean ? "clean" : s.verdict == log::Verdict::Damaged ? "damaged" : "unreadable";
   if (json) {
@@ -66,8 +42,21 @@ int verify(const std::vector<std::string>& args) {
   return static_cast<int>(s.verdict);
 }
 
+CommandRun verify_setup(CLI::App& app) {
+  auto o = std::make_shared<VerifyOptions>();
+  app.footer(
+      "Reads every record of the run directory RUN, verifies every CRC, the segment headers, the\n"
+      "manifest, per-source sequence continuity (jumps must be explained by gap records) and the\n"
+      "record counts the manifest lists for a closed run.\n"
+      "exit status: 0 clean, 1 damaged but readable, 2 unreadable (or bad usage)");
+  app.add_option("RUN", o->run, "run directory")->required()->type_name("DIR");
+  app.add_flag("-q,--quiet", o->quiet, "print nothing, only set the exit code");
+  app.add_flag("--json", o->json, "print the result as one JSON object");
+  return [o] { return verify(*o); };
+}
+
 }  // namespace
 }  // namespace trolley::logtool
 
 TROLLEY_LOG_COMMAND("verify", "check a run: exit 0 clean, 1 damaged but readable, 2 unreadable",
-                    trolley::logtool::verify);
+                    trolley::logtool::verify_setup);

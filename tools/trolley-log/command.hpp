@@ -1,27 +1,32 @@
 #pragma once
 // trolley-log subcommands register themselves: each cmd_<name>.cpp in this folder defines a
-// function and one TROLLEY_LOG_COMMAND line; CMakeLists.txt compiles every cmd_*.cpp into the
-// program. main.cpp dispatches `trolley-log <name> args...` and builds the top-level --help.
-#include <string>
+// setup function and one TROLLEY_LOG_COMMAND line; CMakeLists.txt compiles every cmd_*.cpp into
+// the program. main.cpp makes each a CLI11 subcommand (cli/cli.hpp: consistent --help, a usage
+// error exits 2 with the reason) and runs the one given.
+#include <functional>
 #include <vector>
+
+#include "cli/cli.hpp"
 
 namespace trolley::logtool {
 
-/// args: everything after the subcommand name. Returns the process exit code.
-using CommandFn = int (*)(const std::vector<std::string>& args);
+/// Runs a parsed subcommand; returns the process exit code.
+using CommandRun = std::function<int()>;
+/// Declares the subcommand's arguments on `app` (bound to state the returned run owns).
+using CommandSetup = CommandRun (*)(CLI::App& app);
 
 struct Command {
   const char* name;
   const char* summary;  ///< one line for `trolley-log --help`
-  CommandFn fn;
+  CommandSetup setup;
 };
 
 /// All registered commands, in registration order.
 std::vector<Command>& commands();
 
 struct Registrar {
-  Registrar(const char* name, const char* summary, CommandFn fn) {
-    commands().push_back({name, summary, fn});
+  Registrar(const char* name, const char* summary, CommandSetup setup) {
+    commands().push_back({name, summary, setup});
   }
 };
 
@@ -29,6 +34,6 @@ struct Registrar {
 
 #define TROLLEY_LOG_CONCAT2(a, b) a##b
 #define TROLLEY_LOG_CONCAT(a, b) TROLLEY_LOG_CONCAT2(a, b)
-#define TROLLEY_LOG_COMMAND(name, summary, fn)                                  \
+#define TROLLEY_LOG_COMMAND(name, summary, setup)                                  \
   static const ::trolley::logtool::Registrar TROLLEY_LOG_CONCAT(trolley_log_reg_, __LINE__)( \
-      name, summary, fn)
+      name, summary, setup)

@@ -1,7 +1,6 @@
 // trolley-log: dispatches to the registered subcommands (see command.hpp).
-#include <cstdio>
-#include <cstring>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "tools/trolley-log/command.hpp"
@@ -14,23 +13,17 @@ std::vector<Command>& commands() {
 }  // namespace trolley::logtool
 
 int main(int argc, char** argv) {
-  using trolley::logtool::commands;
-  auto usage = [](FILE* f) {
-    std::fprintf(f, "usage: trolley-log <command> [args...]\n       trolley-log <command> --help\n\ncommands:\n");
-    for (const auto& c : commands()) std::fprintf(f, "  %-10s %s\n", c.name, c.summary);
-  };
-  if (argc < 2) {
-    usage(stderr);
-    return 2;
+  using namespace trolley;
+  CLI::App app("Inspects, verifies and exports trolleyd run directories (docs/log-format.md).", "trolley-log");
+  cli::setup(app);
+  app.require_subcommand(1);
+  std::vector<std::pair<CLI::App*, logtool::CommandRun>> subs;
+  for (const auto& c : logtool::commands()) {
+    CLI::App* sub = app.add_subcommand(c.name, c.summary);
+    subs.emplace_back(sub, c.setup(*sub));
   }
-  if (!std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h") || !std::strcmp(argv[1], "help")) {
-    usage(stdout);
-    return 0;
-  }
-  for (const auto& c : commands()) {
-    if (std::strcmp(c.name, argv[1]) == 0) return c.fn(std::vector<std::string>(argv + 2, argv + argc));
-  }
-  std::fprintf(stderr, "trolley-log: unknown command '%s'\n", argv[1]);
-  usage(stderr);
-  return 2;
+  if (const auto rc = cli::parse(app, argc, argv)) return *rc;
+  for (const auto& [sub, run] : subs)
+    if (sub->parsed()) return run();
+  return cli::kUsageError;  // not reached: parse() requires one subcommand
 }

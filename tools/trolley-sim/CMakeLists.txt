@@ -6,7 +6,7 @@ trolley_library(sim SOURCES ${_sim_model_sources}
   DEPS trolley::geometry trolley::log trolley::timing PkgConfig::TOMLPP GeographicLib::GeographicLib)
 add_library(trolley::simmodel ALIAS trolley_sim)
 
-set(_sim_main_deps trolley::sim)
+set(_sim_main_deps trolley::sim trolley::cli)
 option(TROLLEY_SIM_DEVICES "Build trolley-sim's device emulation (tools/trolley-sim/devices)" ON)
 if(TROLLEY_SIM_DEVICES AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/devices/CMakeLists.txt)
   add_subdirectory(devices)

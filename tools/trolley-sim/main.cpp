@@ -5,13 +5,13 @@
 //   trolley-sim devices SCENARIO [--seed N] [device options]
 #include <csignal>
 #include <cstdio>
-#include <cstring>
 #include <fstream>
-#include <iostream>
 #include <stop_token>
 #include <string>
 #include <vector>
 
+#include "cli/cli.hpp"
+#include "cli/progress.hpp"
 #include "tools/trolley-sim/model/logsynth.hpp"
 #include "tools/trolley-sim/model/scenario.hpp"
 #include "tools/trolley-sim/model/trolley_params.hpp"
@@ -20,61 +20,39 @@
 #include "tools/trolley-sim/devices/devices.hpp"
 #endif
 
-namespace {
-
-const char* kUsage =
-    "usage: trolley-sim COMMAND SCENARIO [options]\n"
-    "  truth SCENARIO -o truth.csv [--seed N] [--design FILE]   ground truth at the truth rate\n"
-    "  log SCENARIO -o RUN_DIR [--seed N]                        synthesise a trolleyd run\n"
-    "  calibration SCENARIO [--seed N] [-o FILE]                 print the calibration.toml\n"
-    "  devices SCENARIO [--seed N] [device options]              emulate the hardware live\n"
-    "Scenario keys: config/scenarios/README.md. Seed default 1.\n";
-
-int usage_error(const std::string& msg) {
-  std::fprintf(stderr, "trolley-sim: %s\n%s", msg.c_str(), kUsage);
-  return 2;
-}
-
-}  // namespace
-
 int main(int argc, char** argv) {
   using namespace trolley::sim;
-  if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h")) {
-    std::fputs(kUsage, argc < 2 ? stderr : stdout);
-    return argc < 2 ? 2 : 0;
-  }
-  const std::string cmd = argv[1];
-  if (argc < 3) return usage_error(cmd + ": missing SCENARIO");
-  const std::string scenario_path = argv[2];
+  namespace cli = trolley::cli;
+  std::string scenario_path, out, design;
   uint64_t seed = 1;
-  std::string out, design;
-  std::vector<std::string> rest;
-  for (int i = 3; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&](const char* name) -> std::optional<std::string> {
-      if (i + 1 >= argc) return std::nullopt;
-      (void)name;
-      return std::string(argv[++i]);
-    };
-    if (a == "-o" || a == "--output") {
-      auto v = value("-o");
-      if (!v) return usage_error(a + ": missing value");
-      out = *v;
-    } else if (a == "--seed") {
-      auto v = value("--seed");
-      char* end = nullptr;
-      if (!v || v->empty()) return usage_error("--seed: missing value");
-      seed = std::strtoull(v->c_str(), &end, 10);
-      if (*end != '\0') return usage_error("--seed: not an unsigned integer: " + *v);
-    } else if (a == "--design") {
-      auto v = value("--design");
-      if (!v) return usage_error("--design: missing value");
-      design = *v;
-    } else {
-      rest.push_back(a);
-    }
-  }
-  if (cmd != "devices" && !rest.empty()) return usage_error(cmd + ": unknown argument " + rest.front());
+  CLI::App app("The simulated trolley: ground truth, synthesised trolleyd runs, calibration files and\n"
+               "live device emulation from one scenario (keys: config/scenarios/README.md).",
+               "trolley-sim");
+  cli::setup(app);
+  app.require_subcommand(1);
+  auto common = [&](CLI::App* c) {
+    c->add_option("SCENARIO", scenario_path, "scenario file (config/scenarios/*.toml)")->required()->type_name("FILE");
+    c->add_option("--seed", seed, "random seed of the sensor errors (default 1)")->type_name("N")
+      ->check(cli::Unsigned());
+  };
+  CLI::App* truth = app.add_subcommand("truth", "ground truth at the truth rate, and the design as TOML");
+  common(truth);
+  truth->add_option("-o,--output", out, "truth CSV to write")->required()->type_name("FILE");
+  truth->add_option("--design", design, "design TOML to write (default: OUTPUT.design.toml)")->type_name("FILE");
+  CLI::App* logc = app.add_subcommand("log", "synthesise a trolleyd run directory (progress bar on a terminal)");
+  common(logc);
+  logc->add_option("-o,--output", out, "run directory to create")->required()->type_name("RUN_DIR");
+  CLI::App* calib = app.add_subcommand("calibration", "the calibration.toml of the simulated trolley");
+  common(calib);
+  calib->add_option("-o,--output", out, "file to write (default: stdout)")->type_name("FILE");
+  CLI::App* dev = app.add_subcommand("devices", "emulate the hardware live (GPS pty, Modbus ADC/counters, PPS)");
+  common(dev);
+#ifdef TROLLEY_SIM_HAVE_DEVICES
+  // The device options are parsed by devices::parse_devices_args (defaults from the scenario).
+  dev->allow_extras();
+  dev->footer("device options:\n" + std::string(devices::devices_usage()));
+#endif
+  if (const auto rc = cli::parse(app, argc, argv)) return *rc;
 
   std::string error;
   auto sc = load_scenario(scenario_path, error);
@@ -83,8 +61,7 @@ int main(int argc, char** argv) {
     return 1;
   }
 
-  if (cmd == "truth") {
-    if (out.empty()) return usage_error("truth: -o FILE is required");
+  if (truth->parsed()) {
     std::ofstream f(out, std::ios::binary);
     if (!f) {
       std::fprintf(stderr, "trolley-sim: %s: cannot create\n", out.c_str());
@@ -103,20 +80,22 @@ int main(int argc, char** argv) {
     }
     return 0;
   }
-  if (cmd == "log") {
-    if (out.empty()) return usage_error("log: -o RUN_DIR is required");
+  if (logc->parsed()) {
     LogStats st;
-    if (!synthesize_log(*sc, seed, out, st, error)) {
+    cli::ProgressBar bar;
+    if (!synthesize_log(*sc, seed, out, st, error, [&](double f) { bar.update(f, "log"); })) {
+      bar.done();
       std::fprintf(stderr, "trolley-sim: %s\n", error.c_str());
       return 1;
     }
+    bar.done();
     std::fprintf(stderr, "trolley-sim: %s: %llu records, %llu bytes, %.1f s simulated in %.2f s (%.0fx real time)\n",
                  out.c_str(), static_cast<unsigned long long>(st.records),
                  static_cast<unsigned long long>(st.bytes), st.simulated_s, st.wall_s,
                  st.wall_s > 0 ? st.simulated_s / st.wall_s : 0.0);
     return 0;
   }
-  if (cmd == "calibration") {
+  if (calib->parsed()) {
     const std::string text = calibration_toml(*sc, seed);
     if (out.empty()) {
       std::fwrite(text.data(), 1, text.size(), stdout);
@@ -130,10 +109,10 @@ int main(int argc, char** argv) {
     }
     return 0;
   }
-  if (cmd == "devices") {
+  if (dev->parsed()) {
 #ifdef TROLLEY_SIM_HAVE_DEVICES
     devices::DevicesOptions opts = devices::options_from_scenario(*sc);
-    if (!devices::parse_devices_args(rest, opts, error)) return usage_error("devices: " + error);
+    if (!devices::parse_devices_args(dev->remaining(), opts, error)) return cli::usage_error("trolley-sim devices", error);
     std::stop_source stop;
     return devices::run_devices(*sc, seed, opts, stop.get_token());
 #else
@@ -141,5 +120,5 @@ int main(int argc, char** argv) {
     return 1;
 #endif
   }
-  return usage_error("unknown command " + cmd);
+  return 0;  // not reached: cli::parse requires one subcommand
 }

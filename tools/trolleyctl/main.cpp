@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "cli/cli.hpp"
 #include "daq/core/config.hpp"
 #include "daq/core/control.hpp"
 
@@ -12,22 +13,13 @@ namespace {
 
 using nlohmann::json;
 
-constexpr const char* kUsage =
-    "usage: trolleyctl [--socket PATH] COMMAND\n"
-    "  status [--json]        state, run, sensors, clock, rings, disk\n"
-    "  start [--name NAME]    start recording (NAME: [A-Za-z0-9._-], at most 64 characters)\n"
-    "  stop                   stop recording (flush, manifest, fsync)\n"
-    "  mark TEXT              write a marker record (kilometre post, switch, ...)\n"
-    "  runs [--json]          list runs: name, duration, size\n"
+constexpr const char* kFooter =
     "Socket: --socket, else $TROLLEY_CONTROL_SOCKET, else /run/trolleyd/control.sock.\n"
-    "Exit codes: 0 done; 1 refused by trolleyd (reason on stderr); 2 trolleyd not reachable or\n"
-    "no valid reply; 64 usage error (bad command, option or run name).\n";
+    "Exit codes: 0 done; 1 refused by trolleyd (reason on stderr); 2 usage error (bad command,\n"
+    "option or run name); 3 trolleyd not reachable or no valid reply.";
 
-int usage(const char* why) {
-  if (why) std::fprintf(stderr, "trolleyctl: %s\n", why);
-  std::fputs(kUsage, stderr);
-  return 64;
-}
+/// trolleyd not reachable or no valid reply.
+constexpr int kUnreachable = 3;
 
 std::string fmt(const json& j, const char* key, const char* f, double scale = 1.0) {
   if (!j.contains(key) || !j[key].is_number()) return "-";
@@ -103,57 +95,53 @@ void print_runs(const json& r) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::vector<std::string> args(argv + 1, argv + argc);
+  namespace cli = trolley::cli;
   std::string socket = "/run/trolleyd/control.sock";
   if (const char* e = std::getenv("TROLLEY_CONTROL_SOCKET"); e && *e) socket = e;
-  size_t i = 0;
-  for (; i < args.size() && args[i].rfind("--", 0) == 0; ++i) {
-    if (args[i] == "--socket" && i + 1 < args.size()) socket = args[++i];
-    else if (args[i].rfind("--socket=", 0) == 0) socket = args[i].substr(9);
-    else if (args[i] == "--help") {
-      std::fputs(kUsage, stdout);
-      return 0;
-    } else return usage(("unknown option " + args[i]).c_str());
-  }
-  if (i >= args.size()) return usage("missing command");
-  const std::string cmd = args[i++];
-  std::vector<std::string> rest(args.begin() + static_cast<long>(i), args.end());
-  json req{{"cmd", cmd}};
   bool as_json = false;
-  if (cmd == "status" || cmd == "runs") {
-    for (const auto& a : rest) {
-      if (a == "--json") as_json = true;
-      else return usage(("unknown argument " + a).c_str());
-    }
-  } else if (cmd == "start") {
-    for (size_t k = 0; k < rest.size(); ++k) {
-      if (rest[k] == "--name" && k + 1 < rest.size()) req["name"] = rest[++k];
-      else if (rest[k].rfind("--name=", 0) == 0) req["name"] = rest[k].substr(7);
-      else return usage(("unknown argument " + rest[k]).c_str());
-    }
-    if (req.contains("name") && !trolley::daq::valid_name(req["name"].get<std::string>())) {
-      return usage("invalid run name: allowed are [A-Za-z0-9._-], 1..64 characters, not starting with '.'");
-    }
-  } else if (cmd == "stop") {
-    if (!rest.empty()) return usage("stop takes no arguments");
-  } else if (cmd == "mark") {
-    if (rest.empty()) return usage("mark needs TEXT");
-    std::string text;
-    for (const auto& a : rest) text += (text.empty() ? "" : " ") + a;
-    req["text"] = text;
-  } else {
-    return usage(("unknown command " + cmd).c_str());
+  std::string name;
+  std::vector<std::string> text;
+  CLI::App app("The operator's command line for trolleyd (docs/control-protocol.md, docs/operator-guide.md).",
+               "trolleyctl");
+  cli::setup(app);
+  app.footer(kFooter);
+  app.require_subcommand(1);
+  app.add_option("--socket", socket, "trolleyd's control socket")->type_name("PATH");
+  CLI::App* status = app.add_subcommand("status", "state, run, sensors, clock, rings, disk");
+  status->add_flag("--json", as_json, "the reply as JSON");
+  CLI::App* start = app.add_subcommand("start", "start recording");
+  start->add_option("--name", name, "run name: [A-Za-z0-9._-], at most 64 characters, not starting with '.'")
+      ->type_name("NAME")
+      ->check([](const std::string& n) {
+        return trolley::daq::valid_name(n) ? std::string()
+                                           : "invalid run name: allowed are [A-Za-z0-9._-], 1..64 characters, "
+                                             "not starting with '.'";
+      });
+  app.add_subcommand("stop", "stop recording (flush, manifest, fsync)");
+  CLI::App* mark = app.add_subcommand("mark", "write a marker record (kilometre post, switch, ...)");
+  mark->add_option("TEXT", text, "marker text (several words are joined by spaces)")->required();
+  CLI::App* runs = app.add_subcommand("runs", "list runs: name, duration, size");
+  runs->add_flag("--json", as_json, "the reply as JSON");
+  if (const auto rc = cli::parse(app, argc, argv)) return *rc;
+
+  const std::string cmd = app.get_subcommands().front()->get_name();
+  json req{{"cmd", cmd}};
+  if (start->parsed() && !name.empty()) req["name"] = name;
+  if (mark->parsed()) {
+    std::string joined;
+    for (const auto& w : text) joined += (joined.empty() ? "" : " ") + w;
+    req["text"] = joined;
   }
   json reply;
   std::string error;
   // stop drains rings and fsyncs: allow it more time than a status query.
   if (!trolley::daq::control_request(socket, req, reply, error, cmd == "stop" ? 30000 : 5000)) {
     std::fprintf(stderr, "trolleyctl: %s: %s\n", socket.c_str(), error.c_str());
-    return 2;
+    return kUnreachable;
   }
   if (!reply.is_object()) {
     std::fprintf(stderr, "trolleyctl: malformed reply\n");
-    return 2;
+    return kUnreachable;
   }
   if (!reply.value("ok", false)) {
     std::fprintf(stderr, "trolleyctl: %s: %s\n", cmd.c_str(), reply.value("error", "refused").c_str());

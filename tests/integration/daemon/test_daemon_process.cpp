@@ -134,9 +134,9 @@ TEST(DaemonProcess, TrolleyctlCommandsAndExitCodes) {
   EXPECT_EQ(st["state"], "idle");
   EXPECT_TRUE(st.contains("disk") && st["disk"].contains("free_bytes"));
   EXPECT_TRUE(st.contains("clock") && st["clock"].contains("state"));
-  EXPECT_EQ(run_cmd(ctl + "start --name 'bad name' 2>/dev/null").first, 64);
-  EXPECT_EQ(run_cmd(ctl + "start --name ../etc 2>/dev/null").first, 64);
-  EXPECT_EQ(run_cmd(ctl + "frobnicate 2>/dev/null").first, 64);
+  EXPECT_EQ(run_cmd(ctl + "start --name 'bad name' 2>/dev/null").first, 2);
+  EXPECT_EQ(run_cmd(ctl + "start --name ../etc 2>/dev/null").first, 2);
+  EXPECT_EQ(run_cmd(ctl + "frobnicate 2>/dev/null").first, 2);
   EXPECT_EQ(run_cmd(ctl + "stop 2>/dev/null").first, 1);  // not recording
   EXPECT_EQ(run_cmd(ctl + "start --name line4.north_1").first, 0);
   EXPECT_EQ(run_cmd(ctl + "mark km 12.400 switch 3").first, 0);
@@ -145,7 +145,7 @@ TEST(DaemonProcess, TrolleyctlCommandsAndExitCodes) {
   auto [rrc, rout] = run_cmd(ctl + "runs");
   EXPECT_EQ(rrc, 0);
   EXPECT_NE(rout.find("line4.north_1"), std::string::npos) << rout;
-  EXPECT_EQ(run_cmd(trolleyctl_bin().string() + " --socket " + (f.dir.path / "nosuch.sock").string() + " status 2>/dev/null").first, 2);
+  EXPECT_EQ(run_cmd(trolleyctl_bin().string() + " --socket " + (f.dir.path / "nosuch.sock").string() + " status 2>/dev/null").first, 3);
   RunContent c = read_run(f.data / "line4.north_1");
   ASSERT_EQ(c.by_type[RecordType::Marker], 1u);
 }

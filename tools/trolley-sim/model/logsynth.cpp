@@ -75,7 +75,7 @@ bool stamp_segments(const std::filesystem::path& dir, int64_t created_unix_ns, s
 }  // namespace
 
 bool synthesize_log(const Scenario& sc, uint64_t seed, const std::filesystem::path& run_dir,
-                    LogStats& stats, std::string& error) {
+                    LogStats& stats, std::string& error, const std::function<void(double)>& progress) {
   const auto wall0 = std::chrono::steady_clock::now();
   std::unique_ptr<Simulation> sim;
   try {
@@ -144,6 +144,7 @@ bool synthesize_log(const Scenario& sc, uint64_t seed, const std::filesystem::pa
   odo.wheels.resize(2);
   Event ev;
   HostTime last = t0;
+  const double span_s = (sim->host_end() - t0).seconds();  // of the progress fraction
   while (sim->next(ev)) {
     bool ok = true;
     if (auto* n = std::get_if<NmeaOut>(&ev)) {
@@ -222,6 +223,7 @@ bool synthesize_log(const Scenario& sc, uint64_t seed, const std::filesystem::pa
       error = run_dir.string() + ": " + writer->error();
       return false;
     }
+    if (progress) progress(span_s > 0 ? (last - t0).seconds() / span_s : 1.0);
   }
   (void)gone;
   if (!writer->close("end of scenario")) {

@@ -21,6 +21,7 @@
 // start), so one scenario and seed give byte-identical run directories.
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 
 #include "tools/trolley-sim/model/scenario.hpp"
@@ -37,7 +38,9 @@ struct LogStats {
 /// Source ids of the log (== Device values of events.hpp).
 inline constexpr uint16_t kLogSourceDaemon = 0;
 
+/// `progress`, when set, is called after every event with the fraction of the scenario's
+/// simulated time written so far (0..1).
 bool synthesize_log(const Scenario& sc, uint64_t seed, const std::filesystem::path& run_dir,
-                    LogStats& stats, std::string& error);
+                    LogStats& stats, std::string& error, const std::function<void(double)>& progress = {});
 
 }  // namespace trolley::sim
