@@ -4,7 +4,9 @@
 #   file:line: rule: what is included
 # then exits 1; exits 0 when there is none. docs/architecture.md explains the rules:
 #   - direction: tools -> daq, processing -> drivers -> daq/log -> timing (an arrow means "may
-#     include"; a layer may include every layer below it, never one above);
+#     include"; a layer may include every layer below it, never one above); cli/ (the programs'
+#     command-line and progress helpers) is below timing: every program may use it, and it
+#     includes nothing of the project;
 #   - daq and processing are siblings: neither includes the other;
 #   - nothing outside tools/ includes tools/ (tests/ may: they test the tools);
 #   - a transport (drivers/io/) includes no sensor family, and a sensor family includes no other
@@ -56,10 +58,10 @@ STD_HEADERS=" algorithm any array atomic barrier bit bitset charconv chrono code
 STD_HEADERS=" $(echo $STD_HEADERS) "  # one space between names, for the " name " match below
 
 if git rev-parse --is-inside-work-tree >/dev/null 2>&1 && [ "$(git rev-parse --show-toplevel)" = "$(pwd -P)" ]; then
-  mapfile -t FILES < <(git ls-files -co --exclude-standard -- timing daq drivers processing tools |
+  mapfile -t FILES < <(git ls-files -co --exclude-standard -- cli timing daq drivers processing tools |
                          grep -E '\.(c|cc|cpp|cxx|h|hh|hpp|hxx|ipp|inl)$' || true)
 else
-  mapfile -t FILES < <(find timing daq drivers processing tools -type f \
+  mapfile -t FILES < <(find cli timing daq drivers processing tools -type f \
                          \( -name '*.c' -o -name '*.cc' -o -name '*.cpp' -o -name '*.cxx' -o -name '*.h' \
                             -o -name '*.hh' -o -name '*.hpp' -o -name '*.hxx' -o -name '*.ipp' -o -name '*.inl' \) \
                          2>/dev/null | sed 's#^\./##' | sort)
@@ -69,6 +71,7 @@ fi
 # order (RANK "-" for a path outside the modules).
 layer_of() {
   case "$1" in
+    cli/*) RANK=-1 NAME=cli ;;  # program front ends (CLI11, progress bar): below everything
     timing/*) RANK=0 NAME=timing ;;
     daq/log/*) RANK=1 NAME=daq/log ;;
     drivers/io/*) RANK=2 NAME=drivers/io ;;

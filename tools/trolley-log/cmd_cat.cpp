@@ -112,7 +112,7 @@ CommandRun cat_setup(CLI::App& app) {
       "Prints the records of run directory RUN in log order, one per line. Damage found while\n"
       "reading is summarised on stderr. Exit 0, or 1 if the run was damaged, 2 on bad usage or an\n"
       "unreadable run.");
-  app.add_option("RUN", o->run, "run directory")->required()->type_name("DIR");
+  add_run_argument(app, o->run);
   app.add_option("--source", o->source_args, "only source S (numeric id or the name in the manifest); repeatable")
       ->type_name("S")
       ->allow_extra_args(false);

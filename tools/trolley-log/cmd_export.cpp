@@ -141,7 +141,7 @@ CommandRun export_setup(CLI::App& app) {
   app.footer(
       "Exports all records of type T of run directory RUN. Exit 0, 1 if the run was damaged (the\n"
       "readable records are still exported), 2 on bad usage.");
-  app.add_option("RUN", o->run, "run directory")->required()->type_name("DIR");
+  add_run_argument(app, o->run);
   app.add_option("--type", o->type_arg,
                  "record type: raw adc odometer pps time clock gap marker status config fix, or a numeric code")
       ->required()

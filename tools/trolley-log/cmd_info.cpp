@@ -177,7 +177,7 @@ CommandRun info_setup(CLI::App& app) {
       "with record counts per type, host and GPS time spans, gaps (records/bytes lost), sequence\n"
       "continuity, corruption and truncation found by the reader, and the verify verdict.\n"
       "Exit status as verify: 0 clean, 1 damaged but readable, 2 unreadable.");
-  app.add_option("RUN", o->run, "run directory")->required()->type_name("DIR");
+  add_run_argument(app, o->run);
   app.add_flag("--json", o->json, "the same as one JSON object");
   return [o] { return info(*o); };
 }

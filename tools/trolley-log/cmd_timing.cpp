@@ -318,7 +318,7 @@ CommandRun timing_setup(CLI::App& app) {
       "model's states and steps, and how far the live GPS times of the records are from the\n"
       "offline ones. See docs/timing.md.\n"
       "Exit 0; 1 if the run is damaged or has no usable pulse/second pairs; 2 if unreadable or bad usage.");
-  app.add_option("RUN", o->run, "run directory")->required()->type_name("DIR");
+  add_run_argument(app, o->run);
   app.add_flag("--json", o->json, "one JSON object instead of text");
   app.add_option("--anomalies", o->anomalies, "list the first N anomalies with their times (default 20)")
       ->type_name("N")

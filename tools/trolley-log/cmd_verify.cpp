@@ -49,7 +49,7 @@ CommandRun verify_setup(CLI::App& app) {
       "manifest, per-source sequence continuity (jumps must be explained by gap records) and the\n"
       "record counts the manifest lists for a closed run.\n"
       "exit status: 0 clean, 1 damaged but readable, 2 unreadable (or bad usage)");
-  app.add_option("RUN", o->run, "run directory")->required()->type_name("DIR");
+  add_run_argument(app, o->run);
   app.add_flag("-q,--quiet", o->quiet, "print nothing, only set the exit code");
   app.add_flag("--json", o->json, "print the result as one JSON object");
   return [o] { return verify(*o); };

@@ -4,6 +4,7 @@
 // the program. main.cpp makes each a CLI11 subcommand (cli/cli.hpp: consistent --help, a usage
 // error exits 2 with the reason) and runs the one given.
 #include <functional>
+#include <string>
 #include <vector>
 
 #include "cli/cli.hpp"
@@ -20,6 +21,11 @@ struct Command {
   const char* summary;  ///< one line for `trolley-log --help`
   CommandSetup setup;
 };
+
+/// The run directory every run-reading subcommand takes as its one positional argument.
+inline CLI::Option* add_run_argument(CLI::App& app, std::string& run) {
+  return app.add_option("RUN", run, "run directory")->required()->type_name("DIR");
+}
 
 /// All registered commands, in registration order.
 std::vector<Command>& commands();

@@ -1,6 +1,6 @@
 #pragma once
-// A scripted io::ByteStream for NmeaDriver tests: deterministic reads with given first-byte
-// times, timeouts, unplugs and open failures.
+// For NmeaDriver tests: a scripted io::ByteStream (deterministic reads with given first-byte
+// times, timeouts, unplugs and open failures) and a RecordSink that keeps every record.
 #include <chrono>
 #include <condition_variable>
 #include <cstring>
@@ -9,9 +9,42 @@
 #include <string>
 #include <thread>
 
+#include <vector>
+
+#include "daq/log/sink.hpp"
 #include "drivers/io/stream.hpp"
 
 namespace trolley::nmea::test {
+
+struct Rec {
+  log::RecordType type;
+  HostTime host;
+  std::vector<std::byte> payload;
+};
+
+class RecordingSink final : public log::RecordSink {
+ public:
+  bool push(log::RecordType type, HostTime t, std::span<const std::byte> payload, uint32_t) override {
+    std::lock_guard lock(m_);
+    recs_.push_back({type, t, {payload.begin(), payload.end()}});
+    return true;
+  }
+  std::vector<Rec> of(log::RecordType t) const {
+    std::lock_guard lock(m_);
+    std::vector<Rec> out;
+    for (const auto& r : recs_)
+      if (r.type == t) out.push_back(r);
+    return out;
+  }
+  std::vector<Rec> all() const {
+    std::lock_guard lock(m_);
+    return recs_;
+  }
+
+ private:
+  mutable std::mutex m_;
+  std::vector<Rec> recs_;
+};
 
 /// A ByteStream replaying a script; when the script is drained it reports Timeout and sets done.
 class FakeStream final : public io::ByteStream {

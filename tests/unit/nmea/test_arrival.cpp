@@ -28,22 +28,6 @@ constexpr uint64_t kBaud = 115200;
 // 2020-03-18 00:08:20 UTC: dates the time-of-day-only sentences of 2010..2030 samples unmoved.
 const UnixTime kStart = UnixTime::from_ns(1584490100LL * 1000000000LL);
 
-class Sink final : public log::RecordSink {
- public:
-  bool push(log::RecordType type, HostTime t, std::span<const std::byte> payload, uint32_t) override {
-    std::lock_guard lock(m_);
-    recs.push_back({type, t, {payload.begin(), payload.end()}});
-    return true;
-  }
-  struct Rec {
-    log::RecordType type;
-    HostTime host;
-    std::vector<std::byte> payload;
-  };
-  std::mutex m_;
-  std::vector<Rec> recs;
-};
-
 /// Read boundaries: `split` bytes after every start character, where the sentence is longer.
 std::vector<size_t> boundaries(const std::string& data, size_t split) {
   std::vector<size_t> b;
@@ -67,7 +51,7 @@ struct Times {
   std::vector<HostTime> fixes;
 };
 
-Times run_live(const std::string& data, size_t split, std::vector<Sink::Rec>& raw) {
+Times run_live(const std::string& data, size_t split, std::vector<test::Rec>& raw) {
   std::deque<test::FakeStream::Step> script;
   size_t off = 0;
   for (const size_t end : boundaries(data, split)) {
@@ -75,7 +59,7 @@ Times run_live(const std::string& data, size_t split, std::vector<Sink::Rec>& ra
     off = end;
   }
   test::FakeStream stream(std::move(script));
-  Sink sink;
+  test::RecordingSink sink;
   NmeaDriverConfig cfg;
   cfg.char_time = line_char_time(kBaud);
   cfg.read_timeout = Duration::from_ms(5);
@@ -87,7 +71,7 @@ Times run_live(const std::string& data, size_t split, std::vector<Sink::Rec>& ra
     stream.wait_done();
   }
   Times out;
-  for (auto& r : sink.recs) {
+  for (auto& r : sink.all()) {
     if (r.type == log::RecordType::TimeMessage) {
       log::TimeMessage m;
       EXPECT_TRUE(log::TimeMessage::decode(r.payload, m));
@@ -101,7 +85,7 @@ Times run_live(const std::string& data, size_t split, std::vector<Sink::Rec>& ra
   return out;
 }
 
-Times run_offline(const std::vector<Sink::Rec>& raw, const fs::path& dir) {
+Times run_offline(const std::vector<test::Rec>& raw, const fs::path& dir) {
   log::Manifest m;
   m.run_name = "arrival";
   m.start_unix = kStart;
@@ -141,7 +125,7 @@ TEST_P(Arrival, LiveDriverAndOfflineLoaderAgreeForEverySplitPosition) {
   size_t compared = 0;
   for (size_t split = 1; split <= kMaxSentenceChars + 2; ++split) {
     SCOPED_TRACE("split " + std::to_string(split));
-    std::vector<Sink::Rec> raw;
+    std::vector<test::Rec> raw;
     const Times live = run_live(data, split, raw);
     const Times offline = run_offline(raw, base / std::to_string(split));
     // Offline drops what arrives before the receiver's first dated sentence (load.hpp); the rest

@@ -26,41 +26,13 @@
 using namespace trolley;
 using namespace trolley::nmea;
 using trolley::nmea::test::FakeStream;
+using trolley::nmea::test::Rec;
+using trolley::nmea::test::RecordingSink;
 using trolley::nmea::test::read_file;
 
 namespace {
 
 constexpr int64_t kS = 1000000000;
-
-struct Rec {
-  log::RecordType type;
-  HostTime host;
-  std::vector<std::byte> payload;
-};
-
-class RecordingSink final : public log::RecordSink {
- public:
-  bool push(log::RecordType type, HostTime t, std::span<const std::byte> payload, uint32_t) override {
-    std::lock_guard lock(m_);
-    recs_.push_back({type, t, {payload.begin(), payload.end()}});
-    return true;
-  }
-  std::vector<Rec> of(log::RecordType t) const {
-    std::lock_guard lock(m_);
-    std::vector<Rec> out;
-    for (const auto& r : recs_)
-      if (r.type == t) out.push_back(r);
-    return out;
-  }
-  std::vector<Rec> all() const {
-    std::lock_guard lock(m_);
-    return recs_;
-  }
-
- private:
-  mutable std::mutex m_;
-  std::vector<Rec> recs_;
-};
 
 NmeaDriverConfig test_config() {
   NmeaDriverConfig c;
