@@ -37,6 +37,7 @@ pkg_check_modules(MODBUS REQUIRED IMPORTED_TARGET libmodbus)
 pkg_check_modules(GPIOD REQUIRED IMPORTED_TARGET libgpiod)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
+find_package(CLI11 2.1 REQUIRED CONFIG)
 find_library(GEOGRAPHICLIB_LIBRARY NAMES GeographicLib Geographic REQUIRED)
 find_path(GEOGRAPHICLIB_INCLUDE_DIR GeographicLib/Config.h REQUIRED)
 add_library(GeographicLib::GeographicLib UNKNOWN IMPORTED)
@@ -147,8 +148,11 @@ endmacro()
 # Version string for manifests and summaries.
 configure_file(${PROJECT_SOURCE_DIR}/tools/version.hpp.in ${PROJECT_BINARY_DIR}/generated/trolley/version.hpp @ONLY)
 
-# ---- modules, in dependency order: config/reader (any layer) ; timing <- daq/log <- drivers <- daq, processing <- tools ----
+# ---- modules, in dependency order: config/reader and config/cli (any layer: they include nothing
+# of the project) ; timing <- daq/log <- drivers <- daq, processing <- tools ----
+# config/cli: the programs' front ends (CLI11 conventions, progress bar).
 add_subdirectory(config/reader)
+add_subdirectory(config/cli)
 add_subdirectory(timing)
 add_subdirectory(daq/log)
 add_subdirectory(drivers)
