@@ -1,9 +1,9 @@
 // trolleyd: the acquisition service. See docs/operator-guide.md and config/trolleyd.example.toml.
-#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <string>
 #include <vector>
 
+#include "config/cli/cli.hpp"
 #include "daq/core/config.hpp"
 #include "daq/core/daemon.hpp"
 #include "daq/core/journal.hpp"
@@ -13,7 +13,7 @@
 namespace {
 // Exit codes (docs/operator-guide.md).
 constexpr int kExitConfig = 1;    // configuration invalid
-constexpr int kExitUsage = 2;     // bad command line (the reason on stderr)
+// 2: bad command line (the reason on stderr), trolley::cli::kUsageError as in every program
 constexpr int kExitStartup = 3;   // valid configuration, but the daemon cannot run
 }  // namespace
 
@@ -24,7 +24,9 @@ int main(int argc, char** argv) {
   bool list_kinds = false;
   CLI::App app{"trolleyd: the trolley's acquisition service (drivers, clock model, recording, control socket).\n"
                "Exit codes: 0 clean shutdown or check passed, 1 configuration error, 2 usage error, "
-               "3 start-up failure."};
+               "3 start-up failure.",
+               "trolleyd"};
+  trolley::cli::setup(app);
   app.option_defaults()->always_capture_default();
   app.add_option("--config", config_path, "configuration file")->type_name("FILE");
   app.add_option("--check-config", check, "validate FILE and exit: 0 valid, 1 invalid (errors on stderr)")
@@ -33,13 +35,8 @@ int main(int argc, char** argv) {
   app.add_option("--data-dir", data_dir, "override logging.data_dir")->type_name("DIR");
   app.add_option("--socket", socket, "override control.socket")->type_name("PATH");
   app.add_option("--calibration", calibration, "override daemon.calibration")->type_name("FILE");
-  app.set_version_flag("--version", std::string("trolleyd ") + trolley::kVersion);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);   // prints help/version (rc 0) or the reason and a hint
-    return rc == 0 ? 0 : kExitUsage;
-  }
+  trolley::cli::add_version(app, trolley::kVersion);
+  if (const auto rc = trolley::cli::parse(app, argc, argv)) return *rc;
 
   if (list_kinds) {
     std::fputs(trolley::drivers::describe_kinds().c_str(), stdout);
