@@ -5,24 +5,28 @@
 # is compared without what differs between any two runs: wall_time_s, run.dir and the paths of
 # the configuration and calibration sources.
 #
-#   tools/check-identical.sh --write BASELINE_DIR [--build DIR] [SCENARIO ...]
+#   tools/check-identical.sh --write BASELINE_DIR [--build DIR] [--config FILE] [SCENARIO ...]
 #       makes the baseline with the build in DIR (default build/)
-#   tools/check-identical.sh BASELINE_DIR [--build DIR] [SCENARIO ...]
+#   tools/check-identical.sh BASELINE_DIR [--build DIR] [--config FILE] [SCENARIO ...]
 #       compares against it; exits 1 naming every file that differs
-# SCENARIO is a name under config/scenarios/ (default: short-gps fwd-bwd-gps long-gps).
+# SCENARIO is a name under config/scenarios/ or a path to a scenario file (default: short-gps
+# fwd-bwd-gps long-gps); --config passes a processing configuration to trolley-process (e.g. the
+# defaults of the baseline's time, when a later change of a default is not the one checked).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$(pwd)
 
 write=0
 build=build
+config=()
 base=""
 scenarios=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --write) write=1 ;;
     --build) build="$2"; shift ;;
-    -h|--help) sed -n 2,12p "$0"; exit 0 ;;
+    --config) config=(--config "$2"); shift ;;
+    -h|--help) sed -n 2,14p "$0"; exit 0 ;;
     -*) echo "check-identical: unknown option $1" >&2; exit 2 ;;
     *) if [ -z "$base" ]; then base="$1"; else scenarios+=("$1"); fi ;;
   esac
@@ -54,10 +58,11 @@ trap 'rm -rf "$work"' EXIT
 status=0
 for sc in "${scenarios[@]}"; do
   file="config/scenarios/$sc.toml"
+  case "$sc" in *.toml) file="$sc"; sc=$(basename "$sc" .toml) ;; esac
   [ -f "$file" ] || { echo "check-identical: $file: no such scenario" >&2; exit 2; }
   "$SIM" log "$file" -o "$work/$sc.run" --seed 1 >/dev/null 2>"$work/$sc.sim.err" ||
     { cat "$work/$sc.sim.err" >&2; echo "check-identical: $sc: trolley-sim log failed" >&2; exit 1; }
-  "$PROC" run "$work/$sc.run" -o "$work/$sc.out" --quiet >/dev/null 2>"$work/$sc.proc.err" ||
+  "$PROC" run "$work/$sc.run" -o "$work/$sc.out" "${config[@]+"${config[@]}"}" --quiet >/dev/null 2>"$work/$sc.proc.err" ||
     { cat "$work/$sc.proc.err" >&2; echo "check-identical: $sc: trolley-process failed" >&2; exit 1; }
   normalise "$work/$sc.out/summary.json" "$work/$sc.out/summary.normalised.json"
   if [ "$write" = 1 ]; then
