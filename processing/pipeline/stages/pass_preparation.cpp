@@ -56,15 +56,19 @@ void prepare_adc(PreparedPass& P, const TimedInputs& in, const Reconstruction& r
   const int rate_m = std::max(cfg.prefilter_half_width, static_cast<int>(std::lround(rate_w / dt)));
   const filters::PolyFirSpec d1{rate_m, cfg.prefilter_order, filters::Derivative::First};
   // (5.5)-(5.16) low pass with derivative, then (4.36) response time (intermediates scoped).
-  auto undelay = [&](const VectorXd& raw, const std::vector<uint8_t>& ok, double response_time_s) {
-    const VectorXd p = take(raw);
+  // p: the pass's samples of one channel (take()).
+  auto undelay = [&](const VectorXd& p, const std::vector<uint8_t>& ok, double response_time_s) {
     return models::response_time_correct(filters::poly_fir_apply(p, dt, val, filters::EdgeMode::Shift, ok),
                                          filters::poly_fir_apply(p, dt, d1, filters::EdgeMode::Shift, ok),
                                          response_time_s);
   };
-  VectorXd beta_u = undelay(rec.beta_raw, A.valid_beta, cal.cross.response_time_s);
-  A.sigma_beta_rad = cant_observation_sigma(cfg, take(rec.beta_raw), A.valid_beta, val, d1, dt, cal.cross.response_time_s);
-  VectorXd alpha_u = undelay(rec.alpha_raw, A.valid_alpha, cal.longitudinal.response_time_s);
+  VectorXd beta_u;
+  {
+    const VectorXd beta_p = take(rec.beta_raw);
+    beta_u = undelay(beta_p, A.valid_beta, cal.cross.response_time_s);
+    A.sigma_beta_rad = cant_observation_sigma(cfg, beta_p, A.valid_beta, val, d1, dt, cal.cross.response_time_s);
+  }
+  VectorXd alpha_u = undelay(take(rec.alpha_raw), A.valid_alpha, cal.longitudinal.response_time_s);
   A.gauge_m = filters::poly_fir_apply(take(rec.gauge.gauge_m), dt, val, filters::EdgeMode::Shift, A.valid_gauge);
   A.centre_y_m = filters::poly_fir_apply(take(rec.gauge.centre_y_m), dt, val, filters::EdgeMode::Shift, A.valid_gauge);
   // Odometer at the ADC instants (5.3.4, local cubic polynomials).
